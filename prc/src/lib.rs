@@ -1,0 +1,10 @@
+//! Control and model math of prc-fmu, free of any FMI code.
+//!
+//! The modules follow the paper (see `../shared/paper/`) and SPEC.md:
+//! the plant side (`model` → `realization` → `discretize` → `plant`), the
+//! controller side (`internal_model` → `augmented` → `dare` → `observer`, `mpc`,
+//! `constraints`, `controller`) and the built-in reference (`trajectory`).
+
+pub mod discretize;
+pub mod model;
+pub mod realization;

@@ -1,0 +1,1 @@
+//! Transfer-function model data (SPEC §2), read from TOML.

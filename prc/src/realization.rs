@@ -1,0 +1,1 @@
+//! The `ccf16` state-space realization (SPEC §2).

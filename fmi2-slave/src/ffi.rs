@@ -1,0 +1,249 @@
+//! The C types of the FMI 2.0 API (`fmi2TypesPlatform.h`, `fmi2FunctionTypes.h`), defined
+//! here so the exports need no bindgen. `export_fmi2_cs!` checks every exported function
+//! against the `*TYPE` aliases below at compile time.
+#![allow(non_camel_case_types, non_snake_case)]
+
+use std::ffi::{c_char, c_int, c_uint, c_void};
+
+/// Opaque pointer to an FMU instance.
+pub type fmi2Component = *mut c_void;
+/// Opaque pointer to the environment, passed back to the callbacks.
+pub type fmi2ComponentEnvironment = *mut c_void;
+/// Opaque pointer to a saved FMU state.
+pub type fmi2FMUstate = *mut c_void;
+/// Value reference of a variable.
+pub type fmi2ValueReference = c_uint;
+/// Real value.
+pub type fmi2Real = f64;
+/// Integer value.
+pub type fmi2Integer = c_int;
+/// Boolean value (0 = false, otherwise true).
+pub type fmi2Boolean = c_int;
+/// Character.
+pub type fmi2Char = c_char;
+/// Zero-terminated string.
+pub type fmi2String = *const fmi2Char;
+/// Byte of a serialized FMU state.
+pub type fmi2Byte = c_char;
+
+/// `fmi2True`.
+pub const FMI2_TRUE: fmi2Boolean = 1;
+/// `fmi2False`.
+pub const FMI2_FALSE: fmi2Boolean = 0;
+
+/// `fmi2Status`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum fmi2Status {
+    /// All well.
+    fmi2OK = 0,
+    /// Things are not quite right; the logger was called.
+    fmi2Warning = 1,
+    /// The step was discarded.
+    fmi2Discard = 2,
+    /// The instance cannot continue (until reset or a state restore).
+    fmi2Error = 3,
+    /// All instances are corrupted.
+    fmi2Fatal = 4,
+    /// Asynchronous step still running (never returned here).
+    fmi2Pending = 5,
+}
+
+/// `fmi2Type`, as an integer: a C caller may pass any value.
+pub type fmi2Type = c_int;
+/// `fmi2ModelExchange`.
+pub const FMI2_MODEL_EXCHANGE: fmi2Type = 0;
+/// `fmi2CoSimulation`.
+pub const FMI2_CO_SIMULATION: fmi2Type = 1;
+
+/// `fmi2StatusKind`, as an integer: a C caller may pass any value.
+pub type fmi2StatusKind = c_int;
+/// `fmi2DoStepStatus`.
+pub const FMI2_DO_STEP_STATUS: fmi2StatusKind = 0;
+/// `fmi2PendingStatus`.
+pub const FMI2_PENDING_STATUS: fmi2StatusKind = 1;
+/// `fmi2LastSuccessfulTime`.
+pub const FMI2_LAST_SUCCESSFUL_TIME: fmi2StatusKind = 2;
+/// `fmi2Terminated`.
+pub const FMI2_TERMINATED: fmi2StatusKind = 3;
+
+/// `fmi2CallbackLogger`: variadic, printf-style. We always pass `"%s", message`.
+pub type fmi2CallbackLogger = Option<
+    unsafe extern "C" fn(
+        fmi2ComponentEnvironment,
+        fmi2String,
+        fmi2Status,
+        fmi2String,
+        fmi2String,
+        ...
+    ),
+>;
+/// `fmi2CallbackAllocateMemory`.
+pub type fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>;
+/// `fmi2CallbackFreeMemory`.
+pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(*mut c_void)>;
+/// `fmi2StepFinished`.
+pub type fmi2StepFinished = Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>;
+
+/// `fmi2CallbackFunctions`.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct fmi2CallbackFunctions {
+    /// Message sink; required.
+    pub logger: fmi2CallbackLogger,
+    /// Unused: this FMU allocates with Rust's allocator (`canNotUseMemoryManagementFunctions`).
+    pub allocateMemory: fmi2CallbackAllocateMemory,
+    /// Unused, see `allocateMemory`.
+    pub freeMemory: fmi2CallbackFreeMemory,
+    /// Unused: no asynchronous steps.
+    pub stepFinished: fmi2StepFinished,
+    /// Passed back to `logger`.
+    pub componentEnvironment: fmi2ComponentEnvironment,
+}
+
+/// `fmi2GetTypesPlatformTYPE`.
+pub type fmi2GetTypesPlatformTYPE = unsafe extern "C" fn() -> *const c_char;
+/// `fmi2GetVersionTYPE`.
+pub type fmi2GetVersionTYPE = unsafe extern "C" fn() -> *const c_char;
+/// `fmi2SetDebugLoggingTYPE`.
+pub type fmi2SetDebugLoggingTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
+/// `fmi2InstantiateTYPE`.
+pub type fmi2InstantiateTYPE = unsafe extern "C" fn(
+    fmi2String,
+    fmi2Type,
+    fmi2String,
+    fmi2String,
+    *const fmi2CallbackFunctions,
+    fmi2Boolean,
+    fmi2Boolean,
+) -> fmi2Component;
+/// `fmi2FreeInstanceTYPE`.
+pub type fmi2FreeInstanceTYPE = unsafe extern "C" fn(fmi2Component);
+/// `fmi2SetupExperimentTYPE`.
+pub type fmi2SetupExperimentTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    fmi2Boolean,
+    fmi2Real,
+    fmi2Real,
+    fmi2Boolean,
+    fmi2Real,
+) -> fmi2Status;
+/// `fmi2EnterInitializationModeTYPE` (also Exit, Terminate, Reset, CancelStep).
+pub type fmi2ComponentOnlyTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+/// `fmi2GetRealTYPE`.
+pub type fmi2GetRealTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *mut fmi2Real,
+) -> fmi2Status;
+/// `fmi2GetIntegerTYPE`.
+pub type fmi2GetIntegerTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *mut fmi2Integer,
+) -> fmi2Status;
+/// `fmi2GetBooleanTYPE`.
+pub type fmi2GetBooleanTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *mut fmi2Boolean,
+) -> fmi2Status;
+/// `fmi2GetStringTYPE`.
+pub type fmi2GetStringTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *mut fmi2String,
+) -> fmi2Status;
+/// `fmi2SetRealTYPE`.
+pub type fmi2SetRealTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Real,
+) -> fmi2Status;
+/// `fmi2SetIntegerTYPE`.
+pub type fmi2SetIntegerTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Integer,
+) -> fmi2Status;
+/// `fmi2SetBooleanTYPE`.
+pub type fmi2SetBooleanTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Boolean,
+) -> fmi2Status;
+/// `fmi2SetStringTYPE`.
+pub type fmi2SetStringTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2String,
+) -> fmi2Status;
+/// `fmi2GetFMUstateTYPE`.
+pub type fmi2GetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+/// `fmi2SetFMUstateTYPE`.
+pub type fmi2SetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
+/// `fmi2FreeFMUstateTYPE`.
+pub type fmi2FreeFMUstateTYPE =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+/// `fmi2SerializedFMUstateSizeTYPE`.
+pub type fmi2SerializedFMUstateSizeTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
+/// `fmi2SerializeFMUstateTYPE`.
+pub type fmi2SerializeFMUstateTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
+/// `fmi2DeSerializeFMUstateTYPE`.
+pub type fmi2DeSerializeFMUstateTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
+/// `fmi2GetDirectionalDerivativeTYPE`.
+pub type fmi2GetDirectionalDerivativeTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Real,
+    *mut fmi2Real,
+) -> fmi2Status;
+/// `fmi2SetRealInputDerivativesTYPE`.
+pub type fmi2SetRealInputDerivativesTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Integer,
+    *const fmi2Real,
+) -> fmi2Status;
+/// `fmi2GetRealOutputDerivativesTYPE`.
+pub type fmi2GetRealOutputDerivativesTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Integer,
+    *mut fmi2Real,
+) -> fmi2Status;
+/// `fmi2DoStepTYPE`.
+pub type fmi2DoStepTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
+/// `fmi2GetStatusTYPE`.
+pub type fmi2GetStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status;
+/// `fmi2GetRealStatusTYPE`.
+pub type fmi2GetRealStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status;
+/// `fmi2GetIntegerStatusTYPE`.
+pub type fmi2GetIntegerStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2Status;
+/// `fmi2GetBooleanStatusTYPE`.
+pub type fmi2GetBooleanStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status;
+/// `fmi2GetStringStatusTYPE`.
+pub type fmi2GetStringStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status;

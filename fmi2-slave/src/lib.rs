@@ -15,6 +15,7 @@
 pub mod api;
 mod export;
 pub mod ffi;
+pub mod files;
 pub mod fsm;
 pub mod guid;
 pub mod html;

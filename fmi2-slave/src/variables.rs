@@ -339,6 +339,8 @@ pub struct ModelInfo {
     pub variables: &'static [Variable],
     /// Model-specific HTML (method, semantics) placed in `documentation/index.html`.
     pub documentation_html: &'static str,
+    /// Files shipped in the FMU's `resources/` directory: (file name, contents).
+    pub resources: &'static [(&'static str, &'static [u8])],
 }
 
 impl ModelInfo {

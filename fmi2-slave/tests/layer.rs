@@ -52,6 +52,7 @@ static INFO: ModelInfo = ModelInfo {
     units: &[],
     variables: &VARIABLES,
     documentation_html: "<p>test</p>",
+    resources: &[],
 };
 
 #[derive(Clone, Debug, PartialEq)]

@@ -1,0 +1,125 @@
+//! `cosim package`: build both FMU crates and write `target/fmu/<modelIdentifier>.fmu`.
+//!
+//! The non-binary files come from each FMU crate's own `*-fmu-files` binary, so the
+//! modelDescription.xml is generated from the very variable table compiled into the
+//! shared library. Archives are deterministic (sorted entries, fixed timestamps).
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, Result, bail};
+
+/// One FMU of this workspace.
+#[derive(Clone, Copy, Debug)]
+pub struct FmuCrate {
+    /// Cargo package name.
+    pub package: &'static str,
+    /// Rust library name (the cdylib is `lib<lib>.so`).
+    pub lib: &'static str,
+    /// modelIdentifier: archive and binary name.
+    pub model_identifier: &'static str,
+    /// Binary that writes the non-binary files.
+    pub files_bin: &'static str,
+}
+
+/// The FMUs this workspace builds.
+pub const FMUS: &[FmuCrate] = &[FmuCrate {
+    package: "fmu-plant",
+    lib: "armplant",
+    model_identifier: "ArmPlant",
+    files_bin: "armplant-fmu-files",
+}];
+
+/// The workspace root: `PRC_FMU_WORKSPACE`, else where this binary was built from.
+pub fn workspace_root() -> PathBuf {
+    std::env::var_os("PRC_FMU_WORKSPACE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+}
+
+/// Cargo's target directory for the workspace.
+pub fn target_dir(root: &Path) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target"))
+}
+
+/// Build the FMU crates (release) and package every FMU into `out_dir`.
+pub fn package_all(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut cmd = Command::new(&cargo);
+    cmd.current_dir(root).args(["build", "--release", "--lib", "--bins"]);
+    for f in FMUS {
+        cmd.args(["-p", f.package]);
+    }
+    let status = cmd
+        .status()
+        .with_context(|| format!("cannot run {}", cargo.to_string_lossy()))?;
+    if !status.success() {
+        bail!("building the FMU crates failed ({status})");
+    }
+    let release = target_dir(root).join("release");
+    fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
+    FMUS.iter()
+        .map(|f| package_one(f, &release, out_dir))
+        .collect()
+}
+
+fn package_one(f: &FmuCrate, release: &Path, out_dir: &Path) -> Result<PathBuf> {
+    let stage = out_dir.join(".stage").join(f.model_identifier);
+    if stage.exists() {
+        fs::remove_dir_all(&stage).with_context(|| format!("cannot clear {}", stage.display()))?;
+    }
+    let bin_dir = stage.join("binaries").join("linux64");
+    fs::create_dir_all(&bin_dir)?;
+    let status = Command::new(release.join(f.files_bin))
+        .arg(&stage)
+        .status()
+        .with_context(|| format!("cannot run {}", f.files_bin))?;
+    if !status.success() {
+        bail!("{} failed ({status})", f.files_bin);
+    }
+    let so = release.join(format!("lib{}.so", f.lib));
+    fs::copy(&so, bin_dir.join(format!("{}.so", f.model_identifier)))
+        .with_context(|| format!("cannot copy {}", so.display()))?;
+    let fmu = out_dir.join(format!("{}.fmu", f.model_identifier));
+    zip_dir(&stage, &fmu)?;
+    fs::remove_dir_all(&stage).ok();
+    Ok(fmu)
+}
+
+fn collect(dir: &Path, base: &Path, out: &mut Vec<(String, PathBuf)>) -> Result<()> {
+    for entry in fs::read_dir(dir)? {
+        let path = entry?.path();
+        if path.is_dir() {
+            collect(&path, base, out)?;
+        } else {
+            let rel = path.strip_prefix(base)?.to_string_lossy().replace('\\', "/");
+            out.push((rel, path));
+        }
+    }
+    Ok(())
+}
+
+/// Zip the contents of `dir` into `archive`, entries sorted, timestamps fixed.
+pub fn zip_dir(dir: &Path, archive: &Path) -> Result<()> {
+    let mut files = Vec::new();
+    collect(dir, dir, &mut files)?;
+    files.sort();
+    let tmp = archive.with_extension("fmu.part");
+    let file = fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default())
+        .unix_permissions(0o644);
+    for (name, path) in &files {
+        zip.start_file(name.as_str(), options)?;
+        zip.write_all(&fs::read(path)?)?;
+    }
+    zip.finish()?;
+    fs::rename(&tmp, archive)?;
+    Ok(())
+}

@@ -1,0 +1,312 @@
+//! ArmPlant: the identified two-joint robot arm of the paper (eq. 23) as an FMI 2.0
+//! co-simulation FMU (SPEC §4, §5). The physics is `prc::plant::Plant`; this crate holds
+//! only the variable table and the glue between FMI values and the plant.
+
+use std::sync::Arc;
+
+use fmi2_slave::{
+    BaseUnit, Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Start, StateError,
+    StateReader, StateWriter, StepError, Unit, Values, Variability, Variable,
+};
+use prc::model::TfModel;
+use prc::plant::{DelayEntry, Plant, PlantParams, PlantState};
+use prc::realization::{BlockStateSpace, ccf16};
+
+/// Value references (stable; new variables are appended).
+pub mod vr {
+    /// Input u1.
+    pub const U1: u32 = 0;
+    /// Input u2.
+    pub const U2: u32 = 1;
+    /// Input disturbance d1.
+    pub const D1: u32 = 2;
+    /// Input disturbance d2.
+    pub const D2: u32 = 3;
+    /// Output y1.
+    pub const Y1: u32 = 4;
+    /// Output y2.
+    pub const Y2: u32 = 5;
+    /// Parameter y1_start.
+    pub const Y1_START: u32 = 6;
+    /// Parameter y2_start.
+    pub const Y2_START: u32 = 7;
+    /// Parameter gain1.
+    pub const GAIN1: u32 = 8;
+    /// Parameter gain2.
+    pub const GAIN2: u32 = 9;
+    /// Parameter dead_time.
+    pub const DEAD_TIME: u32 = 10;
+    /// Parameter noise_std.
+    pub const NOISE_STD: u32 = 11;
+    /// Parameter noise_seed.
+    pub const NOISE_SEED: u32 = 12;
+}
+
+use vr::*;
+
+const Y_START: [f64; 2] = [-40.019487185716294, 95.07413519068092];
+
+static VARIABLES: [Variable; 13] = [
+    Variable::real("u1", U1)
+        .input(Start::Real(0.0), Variability::Continuous)
+        .describe("Drive command of joint 1 (dimensionless), held over each step"),
+    Variable::real("u2", U2)
+        .input(Start::Real(0.0), Variability::Continuous)
+        .describe("Drive command of joint 2 (dimensionless), held over each step"),
+    Variable::real("d1", D1)
+        .input(Start::Real(0.0), Variability::Continuous)
+        .describe("Input disturbance added at plant input 1 (not delayed)"),
+    Variable::real("d2", D2)
+        .input(Start::Real(0.0), Variability::Continuous)
+        .describe("Input disturbance added at plant input 2 (not delayed)"),
+    Variable::real("y1", Y1)
+        .output(Variability::Continuous)
+        .unit("deg")
+        .describe("Measured angle of joint 1 (with noise if noise_std > 0)"),
+    Variable::real("y2", Y2)
+        .output(Variability::Continuous)
+        .unit("deg")
+        .describe("Measured angle of joint 2 (with noise if noise_std > 0)"),
+    Variable::real("y1_start", Y1_START)
+        .parameter(Start::Real(Y_START[0]))
+        .unit("deg")
+        .describe("Joint 1 angle the plant starts at rest at (default: pick posture)"),
+    Variable::real("y2_start", Y2_START)
+        .parameter(Start::Real(Y_START[1]))
+        .unit("deg")
+        .describe("Joint 2 angle the plant starts at rest at (default: pick posture)"),
+    Variable::real("gain1", GAIN1)
+        .parameter(Start::Real(1.0))
+        .describe("Input gain mismatch of joint 1: v1 = gain1*u1(t - dead_time) + d1"),
+    Variable::real("gain2", GAIN2)
+        .parameter(Start::Real(1.0))
+        .describe("Input gain mismatch of joint 2: v2 = gain2*u2(t - dead_time) + d2"),
+    Variable::real("dead_time", DEAD_TIME)
+        .parameter(Start::Real(0.0))
+        .min(0.0)
+        .unit("s")
+        .describe("Input dead time, exact for any value"),
+    Variable::real("noise_std", NOISE_STD)
+        .parameter(Start::Real(0.0))
+        .min(0.0)
+        .unit("deg")
+        .describe("Standard deviation of the Gaussian measurement noise on y1, y2"),
+    Variable::integer("noise_seed", NOISE_SEED)
+        .parameter(Start::Integer(1))
+        .describe("Seed of the noise generator (same seed and steps give the same noise)"),
+];
+
+static UNITS: [Unit; 2] = [
+    Unit {
+        name: "deg",
+        base: Some(BaseUnit { s: 0, rad: 1, factor: std::f64::consts::PI / 180.0 }),
+    },
+    Unit { name: "s", base: Some(BaseUnit { s: 1, rad: 0, factor: 1.0 }) },
+];
+
+static INFO: ModelInfo = ModelInfo {
+    model_name: "ArmPlant",
+    model_identifier: "ArmPlant",
+    description: "Identified two-joint robot arm (paper eq. 23): 2x2 transfer-function model in the ccf16 realization, exact zero-order-hold integration for any step, input gains, exact input dead time, seeded measurement noise",
+    version: env!("CARGO_PKG_VERSION"),
+    can_handle_variable_step: true,
+    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.05 },
+    units: &UNITS,
+    variables: &VARIABLES,
+    documentation_html: include_str!("documentation.html"),
+    resources: &[],
+};
+
+/// The arm model of SPEC §2 in the ccf16 realization, built once per instance.
+fn arm_model() -> Result<BlockStateSpace, String> {
+    ccf16(&TfModel::arm()).map_err(|e| format!("built-in arm model: {e}"))
+}
+
+/// The ArmPlant FMU model.
+#[derive(Clone)]
+pub struct ArmPlant {
+    model: Arc<BlockStateSpace>,
+    plant: Option<Plant>,
+}
+
+impl ArmPlant {
+    fn params(v: &Values) -> PlantParams {
+        PlantParams {
+            y_start: vec![v.r(Y1_START), v.r(Y2_START)],
+            gain: vec![v.r(GAIN1), v.r(GAIN2)],
+            dead_time: v.r(DEAD_TIME),
+            noise_std: v.r(NOISE_STD),
+            // Any i32 is a valid seed; the sign bits keep negative seeds distinct.
+            noise_seed: i64::from(v.i(NOISE_SEED)) as u64,
+        }
+    }
+
+    fn write_outputs(plant: &Plant, v: &mut Values) {
+        let y = plant.outputs();
+        v.set_r(Y1, y[0]);
+        v.set_r(Y2, y[1]);
+    }
+}
+
+impl Model for ArmPlant {
+    const STATE_VERSION: u32 = 1;
+
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn new(_ctx: &InstantiateContext<'_>) -> Result<Self, String> {
+        Ok(ArmPlant { model: Arc::new(arm_model()?), plant: None })
+    }
+
+    fn initialize(&mut self, v: &mut Values, ctx: &Context<'_>) -> Result<(), String> {
+        let plant = Plant::new(&self.model, &Self::params(v), &[v.r(D1), v.r(D2)])
+            .map_err(|e| e.to_string())?;
+        Self::write_outputs(&plant, v);
+        ctx.logger.event(|| {
+            format!(
+                "ArmPlant at rest at y = ({}, {}) deg, {} states, gain = ({}, {}), dead_time = {} s, noise_std = {}",
+                plant.outputs()[0],
+                plant.outputs()[1],
+                plant.n_states(),
+                v.r(GAIN1),
+                v.r(GAIN2),
+                v.r(DEAD_TIME),
+                v.r(NOISE_STD)
+            )
+        });
+        self.plant = Some(plant);
+        Ok(())
+    }
+
+    fn do_step(&mut self, v: &mut Values, _ctx: &Context<'_>, _t: f64, h: f64) -> Result<(), StepError> {
+        let Some(plant) = self.plant.as_mut() else {
+            return Err(StepError::Failed("the plant was not initialized".into()));
+        };
+        let u = [v.r(U1), v.r(U2)];
+        let d = [v.r(D1), v.r(D2)];
+        // On error the plant is unchanged, so the step is merely refused.
+        plant.step(h, &u, &d).map_err(|e| StepError::Rejected(e.to_string()))?;
+        Self::write_outputs(plant, v);
+        Ok(())
+    }
+
+    fn serialize(&self, w: &mut StateWriter) {
+        w.bool(self.plant.is_some());
+        let Some(plant) = &self.plant else {
+            return;
+        };
+        let s = plant.state();
+        w.f64s(&s.x);
+        w.f64s(&s.y);
+        w.f64s(&s.gain);
+        w.f64(s.dead_time);
+        w.f64(s.noise_std);
+        w.u64(s.history.len() as u64);
+        for e in &s.history {
+            w.f64(e.base);
+            w.u64(e.count);
+            w.f64(e.count_h);
+            w.f64s(&e.value);
+        }
+        for r in s.rng {
+            w.u64(r);
+        }
+        w.bool(s.spare_normal.is_some());
+        w.f64(s.spare_normal.unwrap_or(0.0));
+        w.u64(s.cache_keys.len() as u64);
+        for k in &s.cache_keys {
+            w.bool(k.is_some());
+            w.f64(k.unwrap_or(0.0));
+        }
+        w.u64(s.cache_next as u64);
+    }
+
+    fn deserialize(&mut self, r: &mut StateReader<'_>, v: &Values, _ctx: &Context<'_>) -> Result<(), StateError> {
+        if !r.bool("initialized")? {
+            self.plant = None;
+            return Ok(());
+        }
+        const MAX: usize = 1 << 20;
+        let x = r.f64_vec(MAX, "x")?;
+        let y = r.f64_vec(MAX, "y")?;
+        let gain = r.f64_vec(MAX, "gain")?;
+        let dead_time = r.f64("dead_time")?;
+        let noise_std = r.f64("noise_std")?;
+        let n = r.u64("delay line length")?;
+        if n > MAX as u64 {
+            return Err(StateError(format!("FMU state is corrupted: delay line of {n} entries")));
+        }
+        let mut history = Vec::with_capacity(n as usize);
+        for _ in 0..n {
+            history.push(DelayEntry {
+                base: r.f64("delay base")?,
+                count: r.u64("delay count")?,
+                count_h: r.f64("delay step")?,
+                value: r.f64_vec(MAX, "delay value")?,
+            });
+        }
+        let mut rng = [0u64; 4];
+        for s in &mut rng {
+            *s = r.u64("noise generator")?;
+        }
+        let has_spare = r.bool("spare flag")?;
+        let spare = r.f64("spare")?;
+        let nk = r.u64("cache size")?;
+        if nk > 64 {
+            return Err(StateError(format!("FMU state is corrupted: {nk} cache keys")));
+        }
+        let mut cache_keys = Vec::with_capacity(nk as usize);
+        for _ in 0..nk {
+            let has = r.bool("cache key flag")?;
+            let k = r.f64("cache key")?;
+            cache_keys.push(has.then_some(k));
+        }
+        let cache_next = r.u64("cache next")? as usize;
+        let state = PlantState {
+            x,
+            y,
+            gain,
+            dead_time,
+            noise_std,
+            history,
+            rng,
+            spare_normal: has_spare.then_some(spare),
+            cache_keys,
+            cache_next,
+        };
+        // A plant of this model from the restored parameters, then the saved state on top
+        // (restore validates it).
+        let mut plant = Plant::new(&self.model, &Self::params(v), &[0.0; 2])
+            .map_err(|e| StateError(format!("FMU state does not fit: {e}")))?;
+        plant.restore(&state).map_err(|e| StateError(format!("FMU state does not fit: {e}")))?;
+        self.plant = Some(plant);
+        Ok(())
+    }
+}
+
+fmi2_slave::export_fmi2_cs!(ArmPlant);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variable_table_is_valid() {
+        INFO.validate().unwrap();
+    }
+
+    #[test]
+    fn model_description_matches_the_committed_copy() {
+        let generated = fmi2_slave::xml::model_description(&INFO);
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../modelDescription/ArmPlant.xml");
+        if std::env::var_os("PRC_FMU_BLESS").is_some() {
+            std::fs::write(path, &generated).unwrap();
+        }
+        let committed = std::fs::read_to_string(path).unwrap_or_default();
+        assert!(
+            committed == generated,
+            "modelDescription/ArmPlant.xml differs from the variable table; regenerate with PRC_FMU_BLESS=1 cargo test -p fmu-plant"
+        );
+    }
+}

@@ -8,3 +8,4 @@
 pub mod discretize;
 pub mod model;
 pub mod realization;
+pub mod trajectory;

@@ -7,5 +7,6 @@
 
 pub mod discretize;
 pub mod model;
+pub mod plant;
 pub mod realization;
 pub mod trajectory;

@@ -1,0 +1,1120 @@
+//! The ArmPlant simulator wrapped by the plant FMU (SPEC §4, §5).
+//!
+//! The model is driven by v_i(t) = gain_i · u_i(t − dead_time) + d_i(t), with u and
+//! d held constant over each step (ZOH). A step is integrated exactly: within
+//! [t, t+h] the delayed input switches where earlier steps' inputs, shifted by the
+//! dead time, begin; every piece is advanced with the exact ZOH of its length.
+//!
+//! Time inside the plant is the sum of the step lengths it was given: the delay
+//! line stores, per input value, how long ago it was applied (as a count of equal
+//! steps, so that it does not drift), never an absolute time. Masters that pass
+//! `k·h` or accumulate `t += h` therefore get bit-identical results.
+
+use std::collections::VecDeque;
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::discretize::zoh_siso;
+use crate::model::element_name;
+use crate::realization::BlockStateSpace;
+
+/// Number of distinct sub-step lengths whose discretization is kept.
+///
+/// A fixed h with a dead time needs at most three (h and the two pieces of a
+/// split step); the rest absorbs occasional other step lengths.
+pub const ZOH_CACHE_CAPACITY: usize = 8;
+
+/// Relative tolerance (times max(h, dead_time)) for snapping switch times to the
+/// interval ends and for matching cached sub-step lengths: far above the rounding
+/// noise of `dead_time − k·h` (a few ulp), far below any physical time scale.
+const TIME_TOL: f64 = 1e-12;
+
+/// Plant parameters (SPEC §5); vectors are per output (`y_start`) or per input (`gain`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlantParams {
+    /// Output values the plant starts at rest at [deg].
+    pub y_start: Vec<f64>,
+    /// Input gain mismatch per input (1 = nominal).
+    pub gain: Vec<f64>,
+    /// Input dead time [s], ≥ 0.
+    pub dead_time: f64,
+    /// Standard deviation of the measurement noise [deg], ≥ 0.
+    pub noise_std: f64,
+    /// Seed of the noise generator.
+    pub noise_seed: u64,
+}
+
+impl PlantParams {
+    /// The ArmPlant defaults of SPEC §5: at rest at the pick posture of
+    /// TRAJECTORY.md, nominal gains, no dead time, no noise, seed 1.
+    pub fn arm() -> PlantParams {
+        PlantParams {
+            y_start: vec![-40.019487185716294, 95.07413519068092],
+            gain: vec![1.0, 1.0],
+            dead_time: 0.0,
+            noise_std: 0.0,
+            noise_seed: 1,
+        }
+    }
+}
+
+/// Why a plant could not be built, stepped or restored.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlantError {
+    /// A vector has the wrong number of entries.
+    #[error("{name} has {found} entries, the model has {expected}")]
+    Length {
+        /// What was passed (`gain`, `y_start`, `u`, `d`, ...).
+        name: &'static str,
+        /// Entries given.
+        found: usize,
+        /// Entries expected.
+        expected: usize,
+    },
+    /// A value outside its allowed range.
+    #[error("{name} = {value}: must be {allowed}")]
+    Value {
+        /// The variable, named as in the FMU (`gain2`, `dead_time`, `u1`, ...).
+        name: String,
+        /// The offending value.
+        value: f64,
+        /// The allowed range in words.
+        allowed: &'static str,
+    },
+    /// The plant cannot be put at rest at `y_start`.
+    #[error("cannot start at rest at y_start: {0}")]
+    AtRest(String),
+    /// The block model is inconsistent.
+    #[error("inconsistent block model: {0}")]
+    Model(String),
+    /// A state snapshot that does not belong to this plant.
+    #[error("state snapshot does not fit this plant: {0}")]
+    State(String),
+}
+
+/// One value of the delay line: `gain ∘ u` applied at the start of some step.
+///
+/// Its age (time since that step began) is `base + count·count_h`: counting equal
+/// steps instead of summing them keeps `dead_time − age` free of accumulated rounding.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DelayEntry {
+    /// Age accumulated over earlier runs of steps of other lengths [s].
+    pub base: f64,
+    /// Number of steps of length `count_h` since then.
+    pub count: u64,
+    /// The step length counted by `count` [s].
+    pub count_h: f64,
+    /// gain_j · u_j, one per input.
+    pub value: Vec<f64>,
+}
+
+/// A plain-data snapshot of everything that determines the plant's future.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlantState {
+    /// Model states, blocks concatenated in model order.
+    pub x: Vec<f64>,
+    /// The current (measured) outputs.
+    pub y: Vec<f64>,
+    /// Input gains in force.
+    pub gain: Vec<f64>,
+    /// Dead time in force [s].
+    pub dead_time: f64,
+    /// Noise standard deviation in force.
+    pub noise_std: f64,
+    /// The delay line, oldest first; the first entry is in force now.
+    pub history: Vec<DelayEntry>,
+    /// xoshiro256++ state of the noise generator.
+    pub rng: [u64; 4],
+    /// Second Box–Muller sample not yet used.
+    pub spare_normal: Option<f64>,
+    /// Sub-step lengths held in the ZOH cache, per slot (`None` = empty); restoring
+    /// them keeps a continuation bit-identical even where a lookup matched a
+    /// length only within the tolerance.
+    pub cache_keys: Vec<Option<f64>>,
+    /// Next cache slot to be replaced.
+    pub cache_next: usize,
+}
+
+/// Layout of one SISO block inside the flat state vector.
+#[derive(Debug, Clone)]
+struct BlockInfo {
+    output: usize,
+    input: usize,
+    offset: usize,
+    n: usize,
+}
+
+/// Discretizations per distinct sub-step length, allocated once (fixed capacity).
+#[derive(Debug, Clone)]
+struct ZohCache {
+    a: Vec<DMatrix<f64>>,
+    b: Vec<DVector<f64>>,
+    keys: [f64; ZOH_CACHE_CAPACITY],
+    phi: Vec<Vec<DMatrix<f64>>>,
+    gamma: Vec<Vec<DVector<f64>>>,
+    next: usize,
+}
+
+impl ZohCache {
+    fn new(model: &BlockStateSpace) -> ZohCache {
+        let a: Vec<DMatrix<f64>> = model.blocks.iter().map(|b| b.a.clone()).collect();
+        let b: Vec<DVector<f64>> = model.blocks.iter().map(|b| b.b.clone()).collect();
+        let phi = (0..ZOH_CACHE_CAPACITY)
+            .map(|_| {
+                a.iter()
+                    .map(|m| DMatrix::zeros(m.nrows(), m.nrows()))
+                    .collect()
+            })
+            .collect();
+        let gamma = (0..ZOH_CACHE_CAPACITY)
+            .map(|_| a.iter().map(|m| DVector::zeros(m.nrows())).collect())
+            .collect();
+        ZohCache {
+            a,
+            b,
+            keys: [f64::NAN; ZOH_CACHE_CAPACITY],
+            phi,
+            gamma,
+            next: 0,
+        }
+    }
+
+    /// Discretizes every block for `delta` into `slot` (allocates: a cache miss only).
+    fn fill(&mut self, slot: usize, delta: f64) {
+        for (k, (a, b)) in self.a.iter().zip(&self.b).enumerate() {
+            let (phi, gamma) = zoh_siso(a, b, delta);
+            self.phi[slot][k].copy_from(&phi);
+            self.gamma[slot][k].copy_from(&gamma);
+        }
+        self.keys[slot] = delta;
+    }
+
+    /// The slot holding `delta` (within `tol`), filling the round-robin slot on a miss.
+    fn slot(&mut self, delta: f64, tol: f64) -> usize {
+        if let Some(s) = self.keys.iter().position(|&k| (k - delta).abs() <= tol) {
+            return s;
+        }
+        let s = self.next;
+        self.fill(s, delta);
+        self.next = (s + 1) % ZOH_CACHE_CAPACITY;
+        s
+    }
+}
+
+/// Deterministic standard-normal samples: xoshiro256++ seeded by splitmix64,
+/// Box–Muller transform (both samples of a pair are used).
+#[derive(Debug, Clone)]
+struct NormalRng {
+    s: [u64; 4],
+    spare: Option<f64>,
+}
+
+impl NormalRng {
+    fn new(seed: u64) -> NormalRng {
+        let mut z = seed;
+        let mut splitmix = || {
+            z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut r = z;
+            r = (r ^ (r >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            r = (r ^ (r >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            r ^ (r >> 31)
+        };
+        NormalRng {
+            s: [splitmix(), splitmix(), splitmix(), splitmix()],
+            spare: None,
+        }
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        let s = &mut self.s;
+        let result = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        result
+    }
+
+    /// Uniform in [0, 1) with 53 random bits.
+    fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    fn normal(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        // 1 − U ∈ (0, 1], so the logarithm is finite.
+        let r = (-2.0 * (1.0 - self.uniform()).ln()).sqrt();
+        let theta = 2.0 * std::f64::consts::PI * self.uniform();
+        self.spare = Some(r * theta.sin());
+        r * theta.cos()
+    }
+}
+
+/// The constant drive v* = G(0)⁻¹ y_start that holds the plant at rest at `y_start`
+/// (continuous DC gain, so it is the same for every step size; SPEC §5).
+pub fn rest_drive(model: &BlockStateSpace, y_start: &[f64]) -> Result<Vec<f64>, PlantError> {
+    let (p, m) = (model.n_outputs, model.n_inputs);
+    if y_start.len() != p {
+        return Err(PlantError::Length {
+            name: "y_start",
+            found: y_start.len(),
+            expected: p,
+        });
+    }
+    if y_start.iter().all(|&y| y == 0.0) {
+        // Nothing to invert: zero drive holds zero outputs for any model.
+        return Ok(vec![0.0; m]);
+    }
+    if p != m {
+        return Err(PlantError::AtRest(format!(
+            "the model is {p}×{m}; a nonzero y_start needs a square DC gain"
+        )));
+    }
+    let g = model
+        .dc_gain()
+        .map_err(|e| PlantError::AtRest(e.to_string()))?;
+    let v = g
+        .lu()
+        .solve(&DVector::from_column_slice(y_start))
+        .ok_or_else(|| PlantError::AtRest("the DC gain G(0) is singular".into()))?;
+    Ok(v.iter().copied().collect())
+}
+
+fn check_finite(name: String, value: f64) -> Result<(), PlantError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(PlantError::Value {
+            name,
+            value,
+            allowed: "finite",
+        })
+    }
+}
+
+fn check_len(name: &'static str, found: usize, expected: usize) -> Result<(), PlantError> {
+    if found == expected {
+        Ok(())
+    } else {
+        Err(PlantError::Length {
+            name,
+            found,
+            expected,
+        })
+    }
+}
+
+/// Checks gain, dead time and noise level (shared by `new` and `restore`).
+fn check_params(gain: &[f64], dead_time: f64, noise_std: f64) -> Result<(), PlantError> {
+    for (j, &g) in gain.iter().enumerate() {
+        check_finite(format!("gain{}", j + 1), g)?;
+    }
+    if !(dead_time.is_finite() && dead_time >= 0.0) {
+        return Err(PlantError::Value {
+            name: "dead_time".into(),
+            value: dead_time,
+            allowed: "finite and >= 0 [s]",
+        });
+    }
+    if !(noise_std.is_finite() && noise_std >= 0.0) {
+        return Err(PlantError::Value {
+            name: "noise_std".into(),
+            value: noise_std,
+            allowed: "finite and >= 0",
+        });
+    }
+    Ok(())
+}
+
+/// The arm plant: exact ZOH simulation with input gains, dead time and noise.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    n_inputs: usize,
+    n_outputs: usize,
+    blocks: Vec<BlockInfo>,
+    c: Vec<DVector<f64>>,
+    x: DVector<f64>,
+    tmp: DVector<f64>,
+    y: Vec<f64>,
+    gain: Vec<f64>,
+    dead_time: f64,
+    noise_std: f64,
+    rng: NormalRng,
+    /// Delay-line timing, oldest first; `values` holds `n_inputs` numbers per entry.
+    history: VecDeque<(f64, u64, f64)>,
+    values: VecDeque<f64>,
+    cache: ZohCache,
+}
+
+impl Plant {
+    /// A plant at rest at `params.y_start` with the input disturbance at `d0`.
+    ///
+    /// The drive v* = G(0)⁻¹ y_start is held since t = −∞: x(0) = −A⁻¹B v* per block
+    /// and the delay line holds gain·u = v* − d0, so y(0) = y_start for any gain.
+    pub fn new(
+        model: &BlockStateSpace,
+        params: &PlantParams,
+        d0: &[f64],
+    ) -> Result<Plant, PlantError> {
+        let (p, m) = (model.n_outputs, model.n_inputs);
+        let mut blocks = Vec::with_capacity(model.blocks.len());
+        let mut offset = 0;
+        for blk in &model.blocks {
+            let n = blk.a.nrows();
+            if blk.output >= p
+                || blk.input >= m
+                || blk.a.ncols() != n
+                || blk.b.len() != n
+                || blk.c.len() != n
+            {
+                return Err(PlantError::Model(format!(
+                    "block for output {} / input {} has inconsistent dimensions",
+                    blk.output, blk.input
+                )));
+            }
+            blocks.push(BlockInfo {
+                output: blk.output,
+                input: blk.input,
+                offset,
+                n,
+            });
+            offset += n;
+        }
+        check_len("y_start", params.y_start.len(), p)?;
+        check_len("gain", params.gain.len(), m)?;
+        check_len("d", d0.len(), m)?;
+        for (i, &y) in params.y_start.iter().enumerate() {
+            check_finite(format!("y{}_start", i + 1), y)?;
+        }
+        for (j, &d) in d0.iter().enumerate() {
+            check_finite(format!("d{}", j + 1), d)?;
+        }
+        check_params(&params.gain, params.dead_time, params.noise_std)?;
+
+        let v_star = rest_drive(model, &params.y_start)?;
+        let mut x = DVector::zeros(offset);
+        for (info, blk) in blocks.iter().zip(&model.blocks) {
+            let v = v_star[info.input];
+            if v == 0.0 {
+                continue;
+            }
+            // Continuous equilibrium 0 = A x + B v (SPEC §5, valid for every h).
+            let sol = blk.a.clone().lu().solve(&blk.b).ok_or_else(|| {
+                PlantError::AtRest(format!(
+                    "{} has a pole at s = 0",
+                    element_name(info.output, info.input, p, m)
+                ))
+            })?;
+            x.rows_mut(info.offset, info.n).axpy(-v, &sol, 0.0);
+        }
+
+        let history_capacity = 16;
+        let mut values = VecDeque::with_capacity(history_capacity * m);
+        values.extend(v_star.iter().zip(d0).map(|(v, d)| v - d));
+        let mut history = VecDeque::with_capacity(history_capacity);
+        // Age = dead_time: the pre-start drive is in force from t = 0 on (and before).
+        history.push_back((params.dead_time, 0, 0.0));
+
+        let max_n = blocks.iter().map(|b| b.n).max().unwrap_or(0);
+        let mut plant = Plant {
+            n_inputs: m,
+            n_outputs: p,
+            blocks,
+            c: model
+                .blocks
+                .iter()
+                .map(|b| DVector::from_iterator(b.c.len(), b.c.iter().copied()))
+                .collect(),
+            x,
+            tmp: DVector::zeros(max_n),
+            y: vec![0.0; p],
+            gain: params.gain.clone(),
+            dead_time: params.dead_time,
+            noise_std: params.noise_std,
+            rng: NormalRng::new(params.noise_seed),
+            history,
+            values,
+            cache: ZohCache::new(model),
+        };
+        plant.update_outputs();
+        Ok(plant)
+    }
+
+    /// Number of inputs m (u and d each have m entries).
+    pub fn n_inputs(&self) -> usize {
+        self.n_inputs
+    }
+
+    /// Number of outputs p.
+    pub fn n_outputs(&self) -> usize {
+        self.n_outputs
+    }
+
+    /// Number of model states.
+    pub fn n_states(&self) -> usize {
+        self.x.len()
+    }
+
+    /// The input gains in force.
+    pub fn gain(&self) -> &[f64] {
+        &self.gain
+    }
+
+    /// The dead time in force [s].
+    pub fn dead_time(&self) -> f64 {
+        self.dead_time
+    }
+
+    /// The noise standard deviation in force.
+    pub fn noise_std(&self) -> f64 {
+        self.noise_std
+    }
+
+    /// Measured outputs y(t_k) = C x(t_k) + noise_k at the current point.
+    pub fn outputs(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Advances by `h` with u and d held over the step (ZOH), exactly.
+    ///
+    /// Allocation-free once every sub-step length in use is cached (after the first
+    /// step or two for a fixed h and dead time) and the delay line has reached its
+    /// length. On error nothing changes.
+    pub fn step(&mut self, h: f64, u: &[f64], d: &[f64]) -> Result<(), PlantError> {
+        let m = self.n_inputs;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(PlantError::Value {
+                name: "h".into(),
+                value: h,
+                allowed: "finite and > 0 [s]",
+            });
+        }
+        check_len("u", u.len(), m)?;
+        check_len("d", d.len(), m)?;
+        for j in 0..m {
+            if !u[j].is_finite() {
+                return Err(PlantError::Value {
+                    name: format!("u{}", j + 1),
+                    value: u[j],
+                    allowed: "finite",
+                });
+            }
+            if !d[j].is_finite() {
+                return Err(PlantError::Value {
+                    name: format!("d{}", j + 1),
+                    value: d[j],
+                    allowed: "finite",
+                });
+            }
+        }
+
+        // This step's input enters the delay line with age 0.
+        self.history.push_back((0.0, 0, h));
+        for (g, uj) in self.gain.iter().zip(u) {
+            self.values.push_back(g * uj);
+        }
+
+        let tol = TIME_TOL * h.max(self.dead_time);
+        let tau = self.dead_time;
+        let offset = |e: &(f64, u64, f64)| tau - (e.0 + e.1 as f64 * e.2);
+
+        // In force at the start: the newest entry that is due by then (within tol).
+        let mut current = 0;
+        for (k, e) in self.history.iter().enumerate().skip(1) {
+            if offset(e) <= tol {
+                current = k;
+            } else {
+                break;
+            }
+        }
+        // Switch points inside (tol, h − tol) split the step; later ones wait.
+        let mut start = 0.0;
+        for k in current + 1..self.history.len() {
+            let o = offset(&self.history[k]);
+            if o >= h - tol {
+                break;
+            }
+            if o - start > tol {
+                self.advance(o - start, current, d, tol);
+                start = o;
+            }
+            current = k;
+        }
+        self.advance(h - start, current, d, tol);
+
+        // Age every entry by h; a change of step length folds the count into base.
+        for e in self.history.iter_mut() {
+            if e.1 > 0 && e.2 != h {
+                e.0 += e.1 as f64 * e.2;
+                e.1 = 0;
+            }
+            e.2 = h;
+            e.1 += 1;
+        }
+        // The oldest entry retires once its successor is in force.
+        while self.history.len() >= 2 && offset(&self.history[1]) <= 0.0 {
+            self.history.pop_front();
+            self.values.drain(..m);
+        }
+        self.update_outputs();
+        Ok(())
+    }
+
+    /// x ← Φ(δ) x + Γ(δ) v with v = history value `entry` + d, block by block.
+    fn advance(&mut self, delta: f64, entry: usize, d: &[f64], tol: f64) {
+        let slot = self.cache.slot(delta, tol);
+        let m = self.n_inputs;
+        for (k, info) in self.blocks.iter().enumerate() {
+            let v = self.values[entry * m + info.input] + d[info.input];
+            let phi = &self.cache.phi[slot][k];
+            let gamma = &self.cache.gamma[slot][k];
+            let mut tmp = self.tmp.rows_mut(0, info.n);
+            tmp.gemv(1.0, phi, &self.x.rows(info.offset, info.n), 0.0);
+            tmp.axpy(v, gamma, 1.0);
+            self.x.rows_mut(info.offset, info.n).copy_from(&tmp);
+        }
+    }
+
+    /// y = C x, plus fresh noise when noise_std > 0.
+    fn update_outputs(&mut self) {
+        self.y.fill(0.0);
+        for (info, c) in self.blocks.iter().zip(&self.c) {
+            self.y[info.output] += c.dot(&self.x.rows(info.offset, info.n));
+        }
+        if self.noise_std > 0.0 {
+            for y in &mut self.y {
+                *y += self.noise_std * self.rng.normal();
+            }
+        }
+    }
+
+    /// A plain-data snapshot (allocates; not for the hot path).
+    pub fn state(&self) -> PlantState {
+        let m = self.n_inputs;
+        PlantState {
+            x: self.x.iter().copied().collect(),
+            y: self.y.clone(),
+            gain: self.gain.clone(),
+            dead_time: self.dead_time,
+            noise_std: self.noise_std,
+            history: self
+                .history
+                .iter()
+                .enumerate()
+                .map(|(k, e)| DelayEntry {
+                    base: e.0,
+                    count: e.1,
+                    count_h: e.2,
+                    value: self.values.range(k * m..(k + 1) * m).copied().collect(),
+                })
+                .collect(),
+            rng: self.rng.s,
+            spare_normal: self.rng.spare,
+            cache_keys: self
+                .cache
+                .keys
+                .iter()
+                .map(|&k| (!k.is_nan()).then_some(k))
+                .collect(),
+            cache_next: self.cache.next,
+        }
+    }
+
+    /// Continues from a snapshot taken by [`Plant::state`] of a plant of the same
+    /// model; the continuation is bit-identical. On error nothing changes.
+    pub fn restore(&mut self, s: &PlantState) -> Result<(), PlantError> {
+        let bad = |what: String| Err(PlantError::State(what));
+        let m = self.n_inputs;
+        if s.x.len() != self.x.len() {
+            return bad(format!(
+                "{} states, the plant has {}",
+                s.x.len(),
+                self.x.len()
+            ));
+        }
+        if s.y.len() != self.n_outputs || s.gain.len() != m {
+            return bad("output or input count differs".into());
+        }
+        if s.x.iter().chain(&s.y).any(|v| !v.is_finite()) {
+            return bad("non-finite state or output".into());
+        }
+        check_params(&s.gain, s.dead_time, s.noise_std)?;
+        if s.history.is_empty() {
+            return bad("empty delay line".into());
+        }
+        for e in &s.history {
+            let ok = e.value.len() == m
+                && e.value.iter().all(|v| v.is_finite())
+                && e.base.is_finite()
+                && e.base >= 0.0
+                && e.count_h.is_finite()
+                && e.count_h >= 0.0;
+            if !ok {
+                return bad("malformed delay-line entry".into());
+            }
+        }
+        let keys_ok = s.cache_keys.len() == ZOH_CACHE_CAPACITY
+            && s.cache_keys
+                .iter()
+                .flatten()
+                .all(|k| k.is_finite() && *k > 0.0);
+        if !keys_ok || s.cache_next >= ZOH_CACHE_CAPACITY {
+            return bad("malformed ZOH cache keys".into());
+        }
+        if s.rng == [0; 4] {
+            return bad("all-zero noise generator state".into());
+        }
+
+        self.x.copy_from_slice(&s.x);
+        self.y.copy_from_slice(&s.y);
+        self.gain.copy_from_slice(&s.gain);
+        self.dead_time = s.dead_time;
+        self.noise_std = s.noise_std;
+        self.history.clear();
+        self.values.clear();
+        for e in &s.history {
+            self.history.push_back((e.base, e.count, e.count_h));
+            self.values.extend(e.value.iter().copied());
+        }
+        self.rng.s = s.rng;
+        self.rng.spare = s.spare_normal;
+        for (slot, &key) in s.cache_keys.iter().enumerate() {
+            match key {
+                None => self.cache.keys[slot] = f64::NAN,
+                Some(k) if k.to_bits() != self.cache.keys[slot].to_bits() => {
+                    self.cache.fill(slot, k)
+                }
+                Some(_) => {}
+            }
+        }
+        self.cache.next = s.cache_next;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::TfModel;
+    use crate::realization::ccf16;
+    use crate::trajectory::pick_and_place;
+
+    fn arm() -> BlockStateSpace {
+        ccf16(&TfModel::arm()).unwrap()
+    }
+
+    fn params(gain: [f64; 2], dead_time: f64) -> PlantParams {
+        PlantParams {
+            gain: gain.to_vec(),
+            dead_time,
+            ..PlantParams::arm()
+        }
+    }
+
+    /// Drive u that, with gain 1, holds the default plant at rest.
+    fn u_rest() -> Vec<f64> {
+        rest_drive(&arm(), &PlantParams::arm().y_start).unwrap()
+    }
+
+    /// Outputs at t = 0, h, 2h, ... with input u(t) given per step start.
+    fn run(
+        plant: &mut Plant,
+        h: f64,
+        steps: usize,
+        u: impl Fn(usize) -> Vec<f64>,
+        d: impl Fn(usize) -> Vec<f64>,
+    ) -> Vec<Vec<f64>> {
+        let mut ys = vec![plant.outputs().to_vec()];
+        for k in 0..steps {
+            plant.step(h, &u(k), &d(k)).unwrap();
+            ys.push(plant.outputs().to_vec());
+        }
+        ys
+    }
+
+    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    }
+
+    #[test]
+    fn defaults_are_the_pick_posture() {
+        let r0 = pick_and_place(0, 0.05, 20.0);
+        let p = PlantParams::arm();
+        assert!((p.y_start[0] - r0[0]).abs() <= 1e-12 && (p.y_start[1] - r0[1]).abs() <= 1e-12);
+    }
+
+    #[test]
+    fn rest_holds_for_gain_mismatch_and_disturbance() {
+        let ss = arm();
+        let v_star = u_rest();
+        let gain = [0.7, 1.3];
+        let d0 = [0.2, -0.15];
+        for tau in [0.0, 0.12] {
+            let mut plant = Plant::new(&ss, &params(gain, tau), &d0).unwrap();
+            let y0 = PlantParams::arm().y_start;
+            assert!(
+                max_diff(plant.outputs(), &y0) <= 1e-13,
+                "{:?}",
+                plant.outputs()
+            );
+            // The input that keeps gain·u + d = v*.
+            let u: Vec<f64> = (0..2).map(|j| (v_star[j] - d0[j]) / gain[j]).collect();
+            let mut worst = 0.0f64;
+            for _ in 0..2000 {
+                plant.step(0.05, &u, &d0).unwrap();
+                worst = worst.max(max_diff(plant.outputs(), &y0));
+            }
+            eprintln!("tau = {tau}: max |y − y_start| over 100 s = {worst:.3e}");
+            assert!(worst <= 1e-12, "{worst}");
+        }
+    }
+
+    #[test]
+    fn step_size_independence() {
+        let ss = arm();
+        let v = u_rest();
+        // Piecewise constant, switching on the 0.05 grid (every 10th 0.05 sample).
+        let u_at = |t: f64| -> Vec<f64> {
+            let k = (t / 0.05 + 1e-9).floor() as i64;
+            let level = ((k / 10) % 5) as f64 - 2.0;
+            vec![v[0] + 3.0 * level, v[1] - 2.0 * level]
+        };
+        for tau in [0.0, 0.12] {
+            let mut coarse = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
+            let mut fine = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
+            let yc = run(
+                &mut coarse,
+                0.05,
+                200,
+                |k| u_at(k as f64 * 0.05),
+                |_| vec![0.0; 2],
+            );
+            let yf = run(
+                &mut fine,
+                0.01,
+                1000,
+                |k| u_at(k as f64 * 0.01),
+                |_| vec![0.0; 2],
+            );
+            let err = (0..=200).fold(0.0f64, |m, k| m.max(max_diff(&yc[k], &yf[5 * k])));
+            eprintln!("tau = {tau}: h 0.05 vs 0.01 max diff {err:.3e}");
+            assert!(err <= 1e-9, "{err}");
+        }
+    }
+
+    #[test]
+    fn dead_time_shifts_the_response() {
+        let ss = arm();
+        let v = u_rest();
+        let stepped = vec![v[0] + 0.5, v[1] - 0.3];
+        let k_step = 20; // the input steps at t = 1.0 s, a grid point of h = 0.05
+        for (tau, shift) in [(0.12, 12usize), (0.03, 3), (0.1, 10), (0.0, 0)] {
+            let mut delayed = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
+            let mut direct = Plant::new(&ss, &params([1.0, 1.0], 0.0), &[0.0, 0.0]).unwrap();
+            let u1 = |k: usize, at: usize| if k < at { v.clone() } else { stepped.clone() };
+            let yd = run(&mut delayed, 0.05, 200, |k| u1(k, k_step), |_| vec![0.0; 2]);
+            // Reference: undelayed, on a 0.01 grid, stepping at 1.0 + τ.
+            let yr = run(
+                &mut direct,
+                0.01,
+                1000,
+                |k| u1(k, 100 + shift),
+                |_| vec![0.0; 2],
+            );
+            let err = (0..=200).fold(0.0f64, |m, k| m.max(max_diff(&yd[k], &yr[5 * k])));
+            eprintln!("tau = {tau}: delayed vs shifted max diff {err:.3e}");
+            assert!(err <= 1e-9, "tau = {tau}: {err}");
+            // The response did move (the test is not vacuous).
+            assert!(max_diff(&yd[200], &yd[0]) > 0.1);
+        }
+    }
+
+    #[test]
+    fn dead_time_on_the_grid_uses_one_segment_per_step() {
+        let ss = arm();
+        let v = u_rest();
+        for (tau, h, keys) in [
+            (0.1, 0.05, 1usize),
+            (0.15, 0.05, 1),
+            (0.0, 0.05, 1),
+            (0.12, 0.05, 3),
+        ] {
+            let mut plant = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
+            for k in 0..100 {
+                let u = vec![v[0] + (k % 7) as f64, v[1]];
+                plant.step(h, &u, &[0.0, 0.0]).unwrap();
+            }
+            let used = plant.cache.keys.iter().filter(|k| !k.is_nan()).count();
+            assert_eq!(used, keys, "tau = {tau}: keys {:?}", plant.cache.keys);
+            // The delay line stays short: ⌈τ/h⌉ + 1 entries at most after pruning.
+            assert!(plant.history.len() <= (tau / h).ceil() as usize + 1);
+        }
+    }
+
+    #[test]
+    fn variable_steps_match_a_fixed_grid() {
+        let ss = arm();
+        let v = u_rest();
+        let tau = 0.12;
+        // Same input (switching every 0.05 s) stepped as 0.02 + 0.03 vs 0.05.
+        let u_k = |k: usize| vec![v[0] + ((k / 3) % 4) as f64, v[1] - ((k / 5) % 3) as f64];
+        let mut a = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
+        let mut b = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
+        let mut err = 0.0f64;
+        for k in 0..200 {
+            a.step(0.05, &u_k(k), &[0.0, 0.0]).unwrap();
+            b.step(0.02, &u_k(k), &[0.0, 0.0]).unwrap();
+            b.step(0.03, &u_k(k), &[0.0, 0.0]).unwrap();
+            err = err.max(max_diff(a.outputs(), b.outputs()));
+        }
+        eprintln!("0.05 vs 0.02+0.03 with tau = {tau}: {err:.3e}");
+        assert!(err <= 1e-9, "{err}");
+    }
+
+    #[test]
+    fn gain_scales_the_response() {
+        let ss = arm();
+        let zero = PlantParams {
+            y_start: vec![0.0, 0.0],
+            ..params([1.0, 1.0], 0.07)
+        };
+        let g2 = PlantParams {
+            gain: vec![2.5, -0.5],
+            ..zero.clone()
+        };
+        // Only one input at a time, so each output scales by that input's gain.
+        for (j, g) in [(0usize, 2.5), (1, -0.5)] {
+            let mut p1 = Plant::new(&ss, &zero, &[0.0, 0.0]).unwrap();
+            let mut p2 = Plant::new(&ss, &g2, &[0.0, 0.0]).unwrap();
+            let u = |k: usize| {
+                let mut u = vec![0.0; 2];
+                u[j] = if k >= 10 { 1.0 + (k % 3) as f64 } else { 0.0 };
+                u
+            };
+            let y1 = run(&mut p1, 0.05, 100, u, |_| vec![0.0; 2]);
+            let y2 = run(&mut p2, 0.05, 100, u, |_| vec![0.0; 2]);
+            let peak = y1.iter().flatten().fold(0.0f64, |m, y| m.max(y.abs()));
+            for (a, b) in y1.iter().zip(&y2) {
+                for i in 0..2 {
+                    assert!(
+                        (b[i] - g * a[i]).abs() <= 1e-12 * peak,
+                        "{} vs {}",
+                        b[i],
+                        g * a[i]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn disturbance_adds_like_an_undelayed_input() {
+        let ss = arm();
+        let v = u_rest();
+        let bump = |k: usize| {
+            if (10..60).contains(&k) {
+                vec![0.4, -0.2]
+            } else {
+                vec![0.0; 2]
+            }
+        };
+        for tau in [0.0, 0.12] {
+            let mut by_d = Plant::new(&ss, &params([0.8, 1.0], tau), &[0.0, 0.0]).unwrap();
+            let mut by_u = Plant::new(&ss, &params([1.0, 1.0], 0.0), &[0.0, 0.0]).unwrap();
+            let u_rest_gain = vec![v[0] / 0.8, v[1]];
+            let yd = run(&mut by_d, 0.05, 120, |_| u_rest_gain.clone(), bump);
+            let yu = run(
+                &mut by_u,
+                0.05,
+                120,
+                |k| {
+                    let b = bump(k);
+                    vec![v[0] + b[0], v[1] + b[1]]
+                },
+                |_| vec![0.0; 2],
+            );
+            let err = yd
+                .iter()
+                .zip(&yu)
+                .fold(0.0f64, |m, (a, b)| m.max(max_diff(a, b)));
+            assert!(err <= 1e-9, "tau = {tau}: {err}");
+        }
+        // d0 ≠ 0 at the start is part of the rest: v* − d0 is in the delay line.
+        let mut p = Plant::new(&ss, &params([1.0, 1.0], 0.2), &[1.0, 2.0]).unwrap();
+        let u = vec![v[0] - 1.0, v[1] - 2.0];
+        for _ in 0..50 {
+            p.step(0.05, &u, &[1.0, 2.0]).unwrap();
+        }
+        assert!(max_diff(p.outputs(), &PlantParams::arm().y_start) <= 1e-11);
+    }
+
+    #[test]
+    fn noise_statistics_and_determinism() {
+        let ss = arm();
+        let v = u_rest();
+        let sigma = 0.5;
+        let noisy = PlantParams {
+            noise_std: sigma,
+            noise_seed: 42,
+            ..PlantParams::arm()
+        };
+        let mut a = Plant::new(&ss, &noisy, &[0.0, 0.0]).unwrap();
+        let mut b = Plant::new(&ss, &noisy, &[0.0, 0.0]).unwrap();
+        let mut clean = Plant::new(&ss, &PlantParams::arm(), &[0.0, 0.0]).unwrap();
+        let other_seed = PlantParams {
+            noise_seed: 43,
+            ..noisy.clone()
+        };
+        let mut c = Plant::new(&ss, &other_seed, &[0.0, 0.0]).unwrap();
+        let u = |k: usize| vec![v[0] + ((k / 40) % 3) as f64, v[1]];
+        let mut e = Vec::new();
+        let mut same_as_other = 0;
+        for k in 0..5000 {
+            for i in 0..2 {
+                e.push(a.outputs()[i] - clean.outputs()[i]);
+            }
+            assert_eq!(a.outputs(), b.outputs());
+            same_as_other += usize::from(a.outputs() == c.outputs());
+            for p in [&mut a, &mut b, &mut clean, &mut c] {
+                p.step(0.05, &u(k), &[0.0, 0.0]).unwrap();
+            }
+        }
+        assert_eq!(same_as_other, 0);
+        let n = e.len() as f64;
+        let mean = e.iter().sum::<f64>() / n;
+        let var = e.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        let lag1 = e
+            .windows(2)
+            .map(|w| (w[0] - mean) * (w[1] - mean))
+            .sum::<f64>()
+            / (n * var);
+        eprintln!(
+            "noise: n = {n}, mean {mean:.4e}, std {:.5}, lag-1 corr {lag1:.4e}",
+            var.sqrt()
+        );
+        // 4-sigma CLT bounds: mean ~ σ/√n, sample std ~ σ/√(2n), correlation ~ 1/√n.
+        assert!(mean.abs() <= 4.0 * sigma / n.sqrt());
+        assert!((var.sqrt() - sigma).abs() <= 4.0 * sigma / (2.0 * n).sqrt());
+        assert!(lag1.abs() <= 4.0 / n.sqrt());
+    }
+
+    #[test]
+    fn zero_noise_is_exactly_c_x() {
+        let ss = arm();
+        let mut p = Plant::new(&ss, &PlantParams::arm(), &[0.0, 0.0]).unwrap();
+        let v = u_rest();
+        p.step(0.05, &[v[0] + 1.0, v[1]], &[0.0, 0.0]).unwrap();
+        let mut y = [0.0; 2];
+        for (info, c) in p.blocks.iter().zip(&p.c) {
+            y[info.output] += c.dot(&p.x.rows(info.offset, info.n));
+        }
+        assert_eq!(p.outputs(), y);
+    }
+
+    #[test]
+    fn state_restore_continues_bit_identically() {
+        let ss = arm();
+        let v = u_rest();
+        let prm = PlantParams {
+            noise_std: 0.1,
+            noise_seed: 7,
+            ..params([1.1, 0.9], 0.12)
+        };
+        let u = |k: usize| vec![v[0] + ((k / 7) % 5) as f64, v[1] - ((k / 3) % 2) as f64];
+        let d = |k: usize| vec![0.01 * (k % 4) as f64, 0.0];
+        let h = |k: usize| if k.is_multiple_of(5) { 0.03 } else { 0.05 };
+        let mut a = Plant::new(&ss, &prm, &[0.0, 0.0]).unwrap();
+        for k in 0..53 {
+            a.step(h(k), &u(k), &d(k)).unwrap();
+        }
+        let snap = a.state();
+        let cont = |p: &mut Plant| -> Vec<u64> {
+            let mut bits = Vec::new();
+            for k in 53..200 {
+                p.step(h(k), &u(k), &d(k)).unwrap();
+                bits.extend(p.outputs().iter().map(|y| y.to_bits()));
+                bits.extend(p.x.iter().map(|x| x.to_bits()));
+            }
+            bits
+        };
+        let first = cont(&mut a);
+        a.restore(&snap).unwrap();
+        assert_eq!(cont(&mut a), first);
+        let mut fresh = Plant::new(&ss, &PlantParams::arm(), &[0.0, 0.0]).unwrap();
+        fresh.restore(&snap).unwrap();
+        assert_eq!(fresh.outputs(), snap.y.as_slice());
+        assert_eq!(cont(&mut fresh), first);
+        // A snapshot from another model is refused and leaves the plant unchanged.
+        let mut bad = snap.clone();
+        bad.x.pop();
+        let before = fresh.state();
+        assert!(matches!(fresh.restore(&bad), Err(PlantError::State(_))));
+        assert_eq!(fresh.state(), before);
+    }
+
+    #[test]
+    fn parameters_are_validated_with_names() {
+        let ss = arm();
+        let msg = |p: PlantParams, d0: &[f64]| Plant::new(&ss, &p, d0).unwrap_err().to_string();
+        assert_eq!(
+            msg(params([1.0, f64::NAN], 0.0), &[0.0, 0.0]),
+            "gain2 = NaN: must be finite"
+        );
+        assert_eq!(
+            msg(params([1.0, 1.0], -0.1), &[0.0, 0.0]),
+            "dead_time = -0.1: must be finite and >= 0 [s]"
+        );
+        let noisy = PlantParams {
+            noise_std: -1.0,
+            ..PlantParams::arm()
+        };
+        assert_eq!(
+            msg(noisy, &[0.0, 0.0]),
+            "noise_std = -1: must be finite and >= 0"
+        );
+        let ys = PlantParams {
+            y_start: vec![f64::INFINITY, 0.0],
+            ..PlantParams::arm()
+        };
+        assert_eq!(msg(ys, &[0.0, 0.0]), "y1_start = inf: must be finite");
+        assert_eq!(
+            msg(PlantParams::arm(), &[0.0]),
+            "d has 1 entries, the model has 2"
+        );
+        let mut p = Plant::new(&ss, &PlantParams::arm(), &[0.0, 0.0]).unwrap();
+        let before = p.state();
+        assert_eq!(
+            p.step(0.0, &[0.0, 0.0], &[0.0, 0.0])
+                .unwrap_err()
+                .to_string(),
+            "h = 0: must be finite and > 0 [s]"
+        );
+        assert_eq!(
+            p.step(0.05, &[f64::NAN, 0.0], &[0.0, 0.0])
+                .unwrap_err()
+                .to_string(),
+            "u1 = NaN: must be finite"
+        );
+        assert_eq!(p.state(), before);
+    }
+
+    #[test]
+    fn generator_matches_reference_xoshiro() {
+        // Reference values of xoshiro256++ for the state [1, 2, 3, 4].
+        let mut r = NormalRng {
+            s: [1, 2, 3, 4],
+            spare: None,
+        };
+        let got: Vec<u64> = (0..3).map(|_| r.next_u64()).collect();
+        assert_eq!(got, [41943041, 58720359, 3588806011781223]);
+    }
+}

@@ -8,7 +8,11 @@ use clap::{Parser, Subcommand};
 mod package;
 
 #[derive(Parser)]
-#[command(name = "cosim", version, about = "FMI 2.0 co-simulation master of prc-fmu")]
+#[command(
+    name = "cosim",
+    version,
+    about = "FMI 2.0 co-simulation master of prc-fmu"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -37,7 +41,9 @@ fn main() -> Result<()> {
             for fmu in package::package_all(&root, &root.join("target/fmu"))? {
                 println!("wrote {}", fmu.display());
             }
-            println!("The co-simulation master is not implemented yet: only the FMUs were packaged.");
+            println!(
+                "The co-simulation master is not implemented yet: only the FMUs were packaged."
+            );
         }
     }
     Ok(())

@@ -34,9 +34,10 @@ pub const FMUS: &[FmuCrate] = &[FmuCrate {
 
 /// The workspace root: `PRC_FMU_WORKSPACE`, else where this binary was built from.
 pub fn workspace_root() -> PathBuf {
-    std::env::var_os("PRC_FMU_WORKSPACE")
+    let root = std::env::var_os("PRC_FMU_WORKSPACE")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
+    std::fs::canonicalize(&root).unwrap_or(root)
 }
 
 /// Cargo's target directory for the workspace.
@@ -50,7 +51,8 @@ pub fn target_dir(root: &Path) -> PathBuf {
 pub fn package_all(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(&cargo);
-    cmd.current_dir(root).args(["build", "--release", "--lib", "--bins"]);
+    cmd.current_dir(root)
+        .args(["build", "--release", "--lib", "--bins"]);
     for f in FMUS {
         cmd.args(["-p", f.package]);
     }
@@ -62,9 +64,12 @@ pub fn package_all(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
     }
     let release = target_dir(root).join("release");
     fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
-    FMUS.iter()
+    let fmus = FMUS
+        .iter()
         .map(|f| package_one(f, &release, out_dir))
-        .collect()
+        .collect::<Result<Vec<_>>>()?;
+    fs::remove_dir_all(out_dir.join(".stage")).ok();
+    Ok(fmus)
 }
 
 fn package_one(f: &FmuCrate, release: &Path, out_dir: &Path) -> Result<PathBuf> {
@@ -96,7 +101,10 @@ fn collect(dir: &Path, base: &Path, out: &mut Vec<(String, PathBuf)>) -> Result<
         if path.is_dir() {
             collect(&path, base, out)?;
         } else {
-            let rel = path.strip_prefix(base)?.to_string_lossy().replace('\\', "/");
+            let rel = path
+                .strip_prefix(base)?
+                .to_string_lossy()
+                .replace('\\', "/");
             out.push((rel, path));
         }
     }
@@ -109,7 +117,8 @@ pub fn zip_dir(dir: &Path, archive: &Path) -> Result<()> {
     collect(dir, dir, &mut files)?;
     files.sort();
     let tmp = archive.with_extension("fmu.part");
-    let file = fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    let file =
+        fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)

@@ -12,8 +12,14 @@ pub fn write_fmu_files<M: Model>(dir: &Path) -> std::io::Result<()> {
     info.validate()
         .map_err(|e| std::io::Error::other(format!("invalid variable table: {e}")))?;
     fs::create_dir_all(dir.join("documentation"))?;
-    fs::write(dir.join("modelDescription.xml"), crate::xml::model_description(info))?;
-    fs::write(dir.join("documentation").join("index.html"), crate::html::documentation(info))?;
+    fs::write(
+        dir.join("modelDescription.xml"),
+        crate::xml::model_description(info),
+    )?;
+    fs::write(
+        dir.join("documentation").join("index.html"),
+        crate::html::documentation(info),
+    )?;
     if !info.resources.is_empty() {
         fs::create_dir_all(dir.join("resources"))?;
         for (name, bytes) in info.resources {

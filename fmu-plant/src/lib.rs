@@ -99,9 +99,20 @@ static VARIABLES: [Variable; 13] = [
 static UNITS: [Unit; 2] = [
     Unit {
         name: "deg",
-        base: Some(BaseUnit { s: 0, rad: 1, factor: std::f64::consts::PI / 180.0 }),
+        base: Some(BaseUnit {
+            s: 0,
+            rad: 1,
+            factor: std::f64::consts::PI / 180.0,
+        }),
     },
-    Unit { name: "s", base: Some(BaseUnit { s: 1, rad: 0, factor: 1.0 }) },
+    Unit {
+        name: "s",
+        base: Some(BaseUnit {
+            s: 1,
+            rad: 0,
+            factor: 1.0,
+        }),
+    },
 ];
 
 static INFO: ModelInfo = ModelInfo {
@@ -110,7 +121,11 @@ static INFO: ModelInfo = ModelInfo {
     description: "Identified two-joint robot arm (paper eq. 23): 2x2 transfer-function model in the ccf16 realization, exact zero-order-hold integration for any step, input gains, exact input dead time, seeded measurement noise",
     version: env!("CARGO_PKG_VERSION"),
     can_handle_variable_step: true,
-    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.05 },
+    default_experiment: DefaultExperiment {
+        start_time: 0.0,
+        stop_time: 60.0,
+        step_size: 0.05,
+    },
     units: &UNITS,
     variables: &VARIABLES,
     documentation_html: include_str!("documentation.html"),
@@ -156,7 +171,10 @@ impl Model for ArmPlant {
     }
 
     fn new(_ctx: &InstantiateContext<'_>) -> Result<Self, String> {
-        Ok(ArmPlant { model: Arc::new(arm_model()?), plant: None })
+        Ok(ArmPlant {
+            model: Arc::new(arm_model()?),
+            plant: None,
+        })
     }
 
     fn initialize(&mut self, v: &mut Values, ctx: &Context<'_>) -> Result<(), String> {
@@ -179,14 +197,22 @@ impl Model for ArmPlant {
         Ok(())
     }
 
-    fn do_step(&mut self, v: &mut Values, _ctx: &Context<'_>, _t: f64, h: f64) -> Result<(), StepError> {
+    fn do_step(
+        &mut self,
+        v: &mut Values,
+        _ctx: &Context<'_>,
+        _t: f64,
+        h: f64,
+    ) -> Result<(), StepError> {
         let Some(plant) = self.plant.as_mut() else {
             return Err(StepError::Failed("the plant was not initialized".into()));
         };
         let u = [v.r(U1), v.r(U2)];
         let d = [v.r(D1), v.r(D2)];
         // On error the plant is unchanged, so the step is merely refused.
-        plant.step(h, &u, &d).map_err(|e| StepError::Rejected(e.to_string()))?;
+        plant
+            .step(h, &u, &d)
+            .map_err(|e| StepError::Rejected(e.to_string()))?;
         Self::write_outputs(plant, v);
         Ok(())
     }
@@ -222,7 +248,12 @@ impl Model for ArmPlant {
         w.u64(s.cache_next as u64);
     }
 
-    fn deserialize(&mut self, r: &mut StateReader<'_>, v: &Values, _ctx: &Context<'_>) -> Result<(), StateError> {
+    fn deserialize(
+        &mut self,
+        r: &mut StateReader<'_>,
+        v: &Values,
+        _ctx: &Context<'_>,
+    ) -> Result<(), StateError> {
         if !r.bool("initialized")? {
             self.plant = None;
             return Ok(());
@@ -235,7 +266,9 @@ impl Model for ArmPlant {
         let noise_std = r.f64("noise_std")?;
         let n = r.u64("delay line length")?;
         if n > MAX as u64 {
-            return Err(StateError(format!("FMU state is corrupted: delay line of {n} entries")));
+            return Err(StateError(format!(
+                "FMU state is corrupted: delay line of {n} entries"
+            )));
         }
         let mut history = Vec::with_capacity(n as usize);
         for _ in 0..n {
@@ -254,7 +287,9 @@ impl Model for ArmPlant {
         let spare = r.f64("spare")?;
         let nk = r.u64("cache size")?;
         if nk > 64 {
-            return Err(StateError(format!("FMU state is corrupted: {nk} cache keys")));
+            return Err(StateError(format!(
+                "FMU state is corrupted: {nk} cache keys"
+            )));
         }
         let mut cache_keys = Vec::with_capacity(nk as usize);
         for _ in 0..nk {
@@ -279,7 +314,9 @@ impl Model for ArmPlant {
         // (restore validates it).
         let mut plant = Plant::new(&self.model, &Self::params(v), &[0.0; 2])
             .map_err(|e| StateError(format!("FMU state does not fit: {e}")))?;
-        plant.restore(&state).map_err(|e| StateError(format!("FMU state does not fit: {e}")))?;
+        plant
+            .restore(&state)
+            .map_err(|e| StateError(format!("FMU state does not fit: {e}")))?;
         self.plant = Some(plant);
         Ok(())
     }
@@ -299,7 +336,10 @@ mod tests {
     #[test]
     fn model_description_matches_the_committed_copy() {
         let generated = fmi2_slave::xml::model_description(&INFO);
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../modelDescription/ArmPlant.xml");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/ArmPlant.xml"
+        );
         if std::env::var_os("PRC_FMU_BLESS").is_some() {
             std::fs::write(path, &generated).unwrap();
         }

@@ -4,8 +4,12 @@
 //! compiled into the FMU.
 
 fn main() {
-    let dir = std::env::args_os().nth(1).expect("usage: armplant-fmu-files DIR");
-    if let Err(e) = fmi2_slave::files::write_fmu_files::<armplant::ArmPlant>(std::path::Path::new(&dir)) {
+    let dir = std::env::args_os()
+        .nth(1)
+        .expect("usage: armplant-fmu-files DIR");
+    if let Err(e) =
+        fmi2_slave::files::write_fmu_files::<armplant::ArmPlant>(std::path::Path::new(&dir))
+    {
         eprintln!("armplant-fmu-files: {e}");
         std::process::exit(1);
     }

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Every test of prc-fmu: Rust (fmt, clippy, unit and integration tests) and Python (fmpy).
+# Usage: bash tests/run.sh        (from anywhere; needs cargo, python3, network access to
+#                                  crates.io / PyPI on the first run)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+step() { printf '\n== %s\n' "$*"; }
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy (all targets, warnings are errors)"
+cargo clippy --workspace --all-targets --release -- -D warnings
+
+step "cargo test (release profile: the numerics run as shipped)"
+cargo test --workspace --release
+
+step "package the FMUs into target/fmu"
+cargo run --release -- package
+
+step "Python venv with the pinned test requirements (tests/.venv)"
+venv=tests/.venv
+stamp=$venv/.requirements.sha256
+want=$(sha256sum tests/requirements.txt | cut -d' ' -f1)
+if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+    rm -rf "$venv"
+    python3 -m venv "$venv"
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/requirements.txt
+    echo "$want" > "$stamp"
+fi
+
+step "pytest"
+"$venv/bin/python" -m pytest tests -q -p no:cacheprovider
+
+step "all tests passed"

@@ -6,5 +6,6 @@
 //! `constraints`, `controller`) and the built-in reference (`trajectory`).
 
 pub mod discretize;
+pub mod internal_model;
 pub mod model;
 pub mod realization;

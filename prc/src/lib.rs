@@ -5,6 +5,8 @@
 //! controller side (`internal_model` → `augmented` → `dare` → `observer`, `mpc`,
 //! `constraints`, `controller`) and the built-in reference (`trajectory`).
 
+pub mod augmented;
+pub mod dare;
 pub mod discretize;
 pub mod internal_model;
 pub mod model;

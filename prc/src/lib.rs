@@ -10,4 +10,6 @@ pub mod dare;
 pub mod discretize;
 pub mod internal_model;
 pub mod model;
+pub mod mpc;
+pub mod observer;
 pub mod realization;

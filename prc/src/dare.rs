@@ -284,7 +284,8 @@ pub fn solve_dare_with(
             residual,
         });
     }
-    if !(residual <= opts.max_residual) {
+    // NaN residual must be rejected too, hence not `residual > max`.
+    if residual.is_nan() || residual > opts.max_residual {
         return Err(DareError::ResidualTooLarge {
             iterations,
             residual,

@@ -20,6 +20,8 @@
 //!   H_{k+1} = H_k + A_kᵀ H_k W⁻¹ A_k,
 //! with H_k → X. W⁻¹G_k and H_k W⁻¹ are symmetric in exact arithmetic; the iterates G, H
 //! are symmetrized after every step so rounding cannot build up an antisymmetric part.
+//! Doubling does not correct its own rounding errors; on badly conditioned problems the
+//! result is polished by Newton steps whose Stein equations are solved by doubling too.
 
 use nalgebra::DMatrix;
 use thiserror::Error;
@@ -33,6 +35,8 @@ pub struct DareOptions {
     pub tolerance: f64,
     /// Refuse the solution when the relative residual ‖X − RHS(X)‖_F/‖X‖_F exceeds this.
     pub max_residual: f64,
+    /// Newton correction steps allowed when the doubling result's residual is > 1e-12.
+    pub max_refinement_steps: usize,
 }
 
 impl Default for DareOptions {
@@ -41,6 +45,7 @@ impl Default for DareOptions {
             max_iterations: 60,
             tolerance: 1e-14,
             max_residual: 1e-8,
+            max_refinement_steps: 3,
         }
     }
 }
@@ -54,6 +59,9 @@ pub struct DareSolution {
     pub iterations: usize,
     /// Relative residual ‖X − RHS(X)‖_F / ‖X‖_F.
     pub residual: f64,
+    /// Newton correction steps applied after the doubling (0 when its residual was
+    /// already ≤ 1e-12).
+    pub refinement_steps: usize,
 }
 
 /// Why the DARE could not be solved.
@@ -198,8 +206,9 @@ pub fn solve_filter_dare(
 ///
 /// Stops when the relative change of H_k is ≤ `opts.tolerance`, or when it stagnates at
 /// the rounding floor (below 1e-10 and no longer shrinking by half per step — quadratic
-/// convergence would shrink it far more), then checks the residual against
-/// `opts.max_residual`.
+/// convergence would shrink it far more). If the residual is then above 1e-12, up to
+/// `opts.max_refinement_steps` Newton correction steps are applied (kept only while they
+/// reduce the residual). Finally the residual is checked against `opts.max_residual`.
 pub fn solve_dare_with(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -277,12 +286,31 @@ pub fn solve_dare_with(
         }
         prev_change = change;
     }
-    let residual = dare_residual(a, b, q, &rs, &h);
+    let mut residual = dare_residual(a, b, q, &rs, &h);
     if !converged {
         return Err(DareError::NotConverged {
             iterations,
             residual,
         });
+    }
+    // Doubling is not self-correcting: rounding in the early, growing iterates stays in
+    // H. For badly conditioned problems (e.g. a companion internal model, ‖X‖ ≈ 1e10) a
+    // Newton step in correction form removes it (typically 1e-7 → 1e-13).
+    let mut refinement_steps = 0;
+    while residual > REFINE_ABOVE && refinement_steps < opts.max_refinement_steps {
+        match newton_correction(a, b, q, &rs, &h) {
+            Some(x_new) => {
+                let res_new = dare_residual(a, b, q, &rs, &x_new);
+                if res_new < residual {
+                    h = x_new;
+                    residual = res_new;
+                    refinement_steps += 1;
+                } else {
+                    break;
+                }
+            }
+            None => break,
+        }
     }
     // NaN residual must be rejected too, hence not `residual > max`.
     if residual.is_nan() || residual > opts.max_residual {
@@ -296,7 +324,43 @@ pub fn solve_dare_with(
         x: h,
         iterations,
         residual,
+        refinement_steps,
     })
+}
+
+/// Residual below which the doubling result is accepted without Newton refinement.
+const REFINE_ABOVE: f64 = 1e-12;
+
+/// One Newton (Hewer) step on the DARE in correction form: with K = (R + BᵀXB)⁻¹BᵀXA and
+/// Acl = A − BK, the step Δ solves the Stein equation Δ = AclᵀΔAcl + (RHS(X) − X), solved
+/// by Smith's doubling Δ ← Δ + ĀᵀΔĀ, Ā ← Ā² (again only products, no eigenvalues).
+/// `None` if Acl is not stable enough for the doubling to converge.
+fn newton_correction(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let rhs = riccati_rhs(a, b, q, r, x)?;
+    let mut delta = rhs - x;
+    symmetrize(&mut delta);
+    let k = lq_gain(a, b, r, x)?;
+    let mut acl = a - b * k;
+    for _ in 0..64 {
+        let next = &delta + acl.transpose() * &delta * &acl;
+        acl = &acl * &acl;
+        let change = (&next - &delta).norm();
+        delta = next;
+        symmetrize(&mut delta);
+        if !all_finite(&delta) || !all_finite(&acl) {
+            return None;
+        }
+        if change <= 1e-17 * delta.norm() || acl.norm() < 1e-18 {
+            return Some(x + delta);
+        }
+    }
+    None
 }
 
 /// The LQ gain K = (R + BᵀXB)⁻¹ BᵀXA of the control-form DARE solution X (u = −K x).

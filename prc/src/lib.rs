@@ -6,6 +6,9 @@
 //! `constraints`, `controller`) and the built-in reference (`trajectory`).
 
 pub mod augmented;
+pub mod closed_loop;
+pub mod constraints;
+pub mod controller;
 pub mod dare;
 pub mod discretize;
 pub mod internal_model;

@@ -1,0 +1,702 @@
+//! The constrained receding-horizon move of paper sec. 3.1 (eq. 22) as a quadratic program
+//! solved with Clarabel.
+//!
+//! Minimize ½ ŨᵀHŨ + fᵀŨ, f = ΦᵀQ̄Fx x̂m (eq. 17 halved: same minimizer), subject to
+//! - first-move amplitude umin ≤ u(k) ≤ umax, i.e. umin + µ̂(k) ≤ ũ(k) ≤ umax + µ̂(k);
+//! - first-move rate |u(k) − u(k−1)| ≤ Δumax, i.e.
+//!   −Δumax + u(k−1) + µ̂(k) ≤ ũ(k) ≤ Δumax + u(k−1) + µ̂(k) (eq. 22);
+//! - optionally the amplitude on all Nc moves, with µ̂(k+i|k) = Cd Ad^i ξ̂(k) the internal
+//!   model's own prediction of the disturbance;
+//! - optionally output limits ymin ≤ r(k+i) + Cm x̂m(k+i|k) ≤ ymax, i = 1..Np, through
+//!   eq. 16 (the observer works on y − r, so the predicted output is the predicted error
+//!   plus the known future reference).
+//!
+//! A limit with |value| ≥ 1e300 (or ±∞) is "no limit" and creates no constraint row; the
+//! row set is fixed at design time, so Clarabel's problem is built once and each step only
+//! updates q and b. The QP is solved only when the unconstrained optimum violates a row
+//! (otherwise the unconstrained optimum *is* the constrained one). When only first-move
+//! limits exist the other Nc−1 moves are eliminated exactly (Schur complement of H) and an
+//! m-variable box QP is solved instead of the full one.
+//!
+//! Where amplitude and rate limits of a channel conflict (empty intersection, possible
+//! e.g. right after a start away from the limits), amplitude wins: the first move is fixed
+//! at the amplitude bound nearest to the rate interval.
+
+use crate::controller::ConfigError;
+use crate::internal_model::InternalModel;
+use crate::mpc::Mpc;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
+    SolverStatus,
+};
+use nalgebra::{DMatrix, DVector, DVectorView};
+use thiserror::Error;
+
+/// Magnitude from which a limit means "no limit" (the FMU parameters' default ±1e300).
+pub const NO_LIMIT: f64 = 1e300;
+
+/// `true` if `v` is an active limit (finite and |v| < 1e300).
+pub fn is_limit(v: f64) -> bool {
+    v.is_finite() && v.abs() < NO_LIMIT
+}
+
+/// Operating limits per channel (sec. 3.1). An empty vector means "no limit on any
+/// channel"; otherwise a vector has one entry per input (u, Δu) or output (y). Entries
+/// with |value| ≥ 1e300 or ±∞ are "no limit".
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Limits {
+    /// umin per input (`u1_min`, …).
+    pub u_min: Vec<f64>,
+    /// umax per input (`u1_max`, …).
+    pub u_max: Vec<f64>,
+    /// Δumax per input (`du1_max`, …), > 0; the rate limit is symmetric.
+    pub du_max: Vec<f64>,
+    /// ymin per output (`y1_min`, …), on r + predicted error over Np.
+    pub y_min: Vec<f64>,
+    /// ymax per output (`y1_max`, …).
+    pub y_max: Vec<f64>,
+    /// Apply the amplitude limits to all Nc moves, not only the first (`constrain_all_moves`).
+    pub all_moves: bool,
+}
+
+fn entry(v: &[f64], i: usize) -> f64 {
+    v.get(i).copied().unwrap_or(f64::INFINITY)
+}
+
+/// Lower limit of channel i as a float with −∞ for "none".
+fn lower(v: &[f64], i: usize) -> f64 {
+    let x = entry(v, i);
+    if is_limit(x) { x } else { f64::NEG_INFINITY }
+}
+
+/// Upper limit of channel i as a float with +∞ for "none".
+fn upper(v: &[f64], i: usize) -> f64 {
+    let x = entry(v, i);
+    if is_limit(x) { x } else { f64::INFINITY }
+}
+
+impl Limits {
+    /// No limits at all.
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// Checks the limits for `m` inputs and `p` outputs: lengths (empty or one per
+    /// channel) and [`Limits::validate_values`]. Errors name the FMU variable (`u1_min`, …).
+    pub fn validate(&self, m: usize, p: usize) -> Result<(), ConfigError> {
+        let check_len = |v: &[f64], len: usize, what: &str| {
+            if v.is_empty() || v.len() == len {
+                Ok(())
+            } else {
+                Err(ConfigError::invalid(
+                    what,
+                    format!("{} values", v.len()),
+                    format!("empty (no limits) or one value per channel ({len})"),
+                ))
+            }
+        };
+        check_len(&self.u_min, m, "u_min")?;
+        check_len(&self.u_max, m, "u_max")?;
+        check_len(&self.du_max, m, "du_max")?;
+        check_len(&self.y_min, p, "y_min")?;
+        check_len(&self.y_max, p, "y_max")?;
+        self.validate_values()
+    }
+
+    /// Checks the values: no NaN, min < max where both are limits, Δumax > 0 (a NaN, zero
+    /// or negative rate limit is an error; +∞ / 1e300 is "no limit").
+    pub fn validate_values(&self) -> Result<(), ConfigError> {
+        let pairs = [
+            ("u", &self.u_min, &self.u_max),
+            ("y", &self.y_min, &self.y_max),
+        ];
+        for (sym, lo, hi) in pairs {
+            for i in 0..lo.len().max(hi.len()) {
+                let lname = format!("{sym}{}_min", i + 1);
+                let hname = format!("{sym}{}_max", i + 1);
+                if lo.get(i).is_some_and(|v| v.is_nan()) {
+                    return Err(ConfigError::invalid(
+                        &lname,
+                        f64::NAN,
+                        "a number (±1e300 = no limit)",
+                    ));
+                }
+                if hi.get(i).is_some_and(|v| v.is_nan()) {
+                    return Err(ConfigError::invalid(
+                        &hname,
+                        f64::NAN,
+                        "a number (±1e300 = no limit)",
+                    ));
+                }
+                let (l, h) = (lower(lo, i), upper(hi, i));
+                if l.is_finite() && h.is_finite() && l >= h {
+                    return Err(ConfigError::invalid(&lname, l, format!("< {hname} = {h}")));
+                }
+            }
+        }
+        for (i, &d) in self.du_max.iter().enumerate() {
+            if d.is_nan() || d <= 0.0 {
+                return Err(ConfigError::invalid(
+                    &format!("du{}_max", i + 1),
+                    d,
+                    "> 0 (1e300 = no limit)",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// `true` if any limit is active for `m` inputs / `p` outputs.
+    pub fn any(&self, m: usize, p: usize) -> bool {
+        (0..m).any(|i| {
+            is_limit(entry(&self.u_min, i))
+                || is_limit(entry(&self.u_max, i))
+                || is_limit(entry(&self.du_max, i))
+        }) || (0..p).any(|i| is_limit(entry(&self.y_min, i)) || is_limit(entry(&self.y_max, i)))
+    }
+}
+
+/// Outcome of a move computation (the FMU's `qp_status`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum QpStatus {
+    /// 0: the unconstrained optimum satisfies every limit and is used.
+    #[default]
+    Unconstrained,
+    /// 1: the QP was solved.
+    Solved,
+    /// 2: the QP failed or is infeasible; the unconstrained first move saturated to the
+    /// first-move box is used. The caller should log a warning.
+    Fallback,
+}
+
+impl QpStatus {
+    /// Integer code of `qp_status` (SPEC §5).
+    pub fn code(self) -> i32 {
+        match self {
+            QpStatus::Unconstrained => 0,
+            QpStatus::Solved => 1,
+            QpStatus::Fallback => 2,
+        }
+    }
+}
+
+/// Which QP is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QpMode {
+    /// Only first-move limits: m-variable box QP after eliminating moves 2..Nc.
+    Condensed,
+    /// The full Nc·m-variable QP (all-moves or output limits).
+    Full,
+}
+
+/// Result of one constrained move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct MoveReport {
+    /// What was used.
+    pub status: QpStatus,
+    /// Interior-point iterations (0 when no QP was solved).
+    pub iterations: u32,
+    /// The raw Clarabel status when a QP was solved.
+    pub solver_status: Option<SolverStatusCode>,
+}
+
+/// Clarabel's termination status, copied so the report is plain data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolverStatusCode {
+    /// Solved.
+    Solved,
+    /// Solved to reduced accuracy.
+    AlmostSolved,
+    /// (Almost) primal infeasible.
+    PrimalInfeasible,
+    /// (Almost) dual infeasible.
+    DualInfeasible,
+    /// Iteration or time limit.
+    Limit,
+    /// Numerical error, lack of progress, other.
+    Failed,
+}
+
+impl From<SolverStatus> for SolverStatusCode {
+    fn from(s: SolverStatus) -> Self {
+        match s {
+            SolverStatus::Solved => Self::Solved,
+            SolverStatus::AlmostSolved => Self::AlmostSolved,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                Self::PrimalInfeasible
+            }
+            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+                Self::DualInfeasible
+            }
+            SolverStatus::MaxIterations | SolverStatus::MaxTime => Self::Limit,
+            _ => Self::Failed,
+        }
+    }
+}
+
+/// Why the constrained move cannot be set up.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ConstraintError {
+    /// Limits invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// H22 of the Schur complement not positive definite (cannot happen for rc > 0).
+    #[error("constrained MPC: the Hessian block of the eliminated moves is not positive definite")]
+    Hessian,
+    /// Clarabel refused the problem set-up.
+    #[error("constrained MPC: QP set-up failed: {0}")]
+    Setup(String),
+    /// The internal model does not match the MPC.
+    #[error("constrained MPC: internal model has {im_m} channels, MPC has {m} inputs")]
+    Dimensions {
+        /// channels of the internal model
+        im_m: usize,
+        /// MPC inputs
+        m: usize,
+    },
+}
+
+/// One inequality row a·x ≤ b; b is computed per step from the kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Row {
+    /// ũ_ch(k) ≤ hi_ch (first-move box upper).
+    FirstUpper(usize),
+    /// −ũ_ch(k) ≤ −lo_ch.
+    FirstLower(usize),
+    /// ũ_ch(k+i) ≤ umax_ch + µ̂_ch(k+i|k).
+    MoveUpper(usize, usize),
+    /// −ũ_ch(k+i) ≤ −(umin_ch + µ̂_ch(k+i|k)).
+    MoveLower(usize, usize),
+    /// (CmΦ)_{i,ch} Ũ ≤ ymax − r(k+i) − (CmAm^i x̂)_ch.
+    OutUpper(usize, usize),
+    /// −(CmΦ)_{i,ch} Ũ ≤ −(ymin − r(k+i) − (CmAm^i x̂)_ch).
+    OutLower(usize, usize),
+}
+
+/// Solver settings: presolve must be off or Clarabel refuses data updates; tolerances
+/// tighter than the defaults (1e-8) so that the first move is accurate to ~1e-8.
+fn settings() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .presolve_enable(false)
+        .verbose(false)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .build()
+        .expect("static Clarabel settings are valid")
+}
+
+/// Upper triangle of a symmetric dense matrix as CSC (Clarabel's P convention). Every
+/// upper entry is stored, zeros included, so the pattern never depends on values.
+fn upper_csc(h: &DMatrix<f64>) -> CscMatrix<f64> {
+    let n = h.nrows();
+    let mut colptr = vec![0];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for j in 0..n {
+        for i in 0..=j {
+            rowval.push(i);
+            nzval.push(h[(i, j)]);
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(n, n, colptr, rowval, nzval)
+}
+
+/// Dense matrix as CSC, keeping only structural nonzeros (A never changes).
+fn dense_csc(a: &DMatrix<f64>) -> CscMatrix<f64> {
+    let (m, n) = a.shape();
+    let mut colptr = vec![0];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for j in 0..n {
+        for i in 0..m {
+            if a[(i, j)] != 0.0 {
+                rowval.push(i);
+                nzval.push(a[(i, j)]);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(m, n, colptr, rowval, nzval)
+}
+
+/// The constrained move: the rows, the preallocated buffers and the Clarabel problem that
+/// is built once (sec. 3.1, eq. 22).
+pub struct ConstrainedMpc {
+    mode: QpMode,
+    m: usize,
+    p: usize,
+    n: usize,
+    np: usize,
+    npar: usize,
+    /// Normalized limits (±∞ = none).
+    amp_lo: Vec<f64>,
+    amp_hi: Vec<f64>,
+    du: Vec<f64>,
+    y_lo: Vec<f64>,
+    y_hi: Vec<f64>,
+    has_output_limits: bool,
+    rows: Vec<Row>,
+    /// Dense constraint matrix over the QP variables (rows × nvar), for the violation check.
+    a: DMatrix<f64>,
+    /// Unconstrained full solution map H⁻¹ΦᵀQ̄Fx (npar × n).
+    full_gain: DMatrix<f64>,
+    /// Linear-term map: ΦᵀQ̄Fx (full) or G = F1 − H12 H22⁻¹ F2 (condensed), nvar × n.
+    q_map: DMatrix<f64>,
+    /// [Cd; Cd Ad; …; Cd Ad^{Nc−1}], (Nc·m) × nξ.
+    mu_pred: DMatrix<f64>,
+    /// Cm Am^i stacked, (Np·p) × n (output limits only).
+    cfx: DMatrix<f64>,
+    solver: DefaultSolver<f64>,
+    // Buffers.
+    u_unc: DVector<f64>,
+    mu_buf: DVector<f64>,
+    yfree: DVector<f64>,
+    q_buf: Vec<f64>,
+    b_buf: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    ax: DVector<f64>,
+}
+
+impl std::fmt::Debug for ConstrainedMpc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ConstrainedMpc")
+            .field("mode", &self.mode)
+            .field("rows", &self.rows.len())
+            .field("variables", &self.a.ncols())
+            .finish_non_exhaustive()
+    }
+}
+
+impl ConstrainedMpc {
+    /// Sets up the constrained move for `mpc`, the internal model `im` (for µ̂(k+i|k)) and
+    /// `limits`; `None` when no limit is active (the unconstrained move is then exact).
+    /// Picks [`QpMode::Condensed`] when only first-move limits exist.
+    pub fn new(
+        mpc: &Mpc,
+        im: &InternalModel,
+        limits: &Limits,
+    ) -> Result<Option<Self>, ConstraintError> {
+        Self::with_mode(mpc, im, limits, None)
+    }
+
+    /// As [`ConstrainedMpc::new`], optionally forcing the full QP (`Some(QpMode::Full)`)
+    /// even when the condensed one would do (for cross-checks). Forcing `Condensed` when
+    /// all-moves or output limits are active is ignored (the full QP is needed).
+    pub fn with_mode(
+        mpc: &Mpc,
+        im: &InternalModel,
+        limits: &Limits,
+        mode: Option<QpMode>,
+    ) -> Result<Option<Self>, ConstraintError> {
+        let (m, p, n, nc, np) = (mpc.m, mpc.p, mpc.n, mpc.nc, mpc.np);
+        if im.m != m {
+            return Err(ConstraintError::Dimensions { im_m: im.m, m });
+        }
+        limits.validate(m, p)?;
+        if !limits.any(m, p) {
+            return Ok(None);
+        }
+        let npar = mpc.n_params();
+        let amp_lo: Vec<f64> = (0..m).map(|i| lower(&limits.u_min, i)).collect();
+        let amp_hi: Vec<f64> = (0..m).map(|i| upper(&limits.u_max, i)).collect();
+        let du: Vec<f64> = (0..m).map(|i| upper(&limits.du_max, i)).collect();
+        let y_lo: Vec<f64> = (0..p).map(|i| lower(&limits.y_min, i)).collect();
+        let y_hi: Vec<f64> = (0..p).map(|i| upper(&limits.y_max, i)).collect();
+        let has_output_limits = y_lo.iter().chain(&y_hi).any(|v| v.is_finite());
+        let has_move_limits =
+            limits.all_moves && nc > 1 && amp_lo.iter().chain(&amp_hi).any(|v| v.is_finite());
+        let need_full = has_output_limits || has_move_limits;
+        let mode = if need_full || mode == Some(QpMode::Full) {
+            QpMode::Full
+        } else {
+            QpMode::Condensed
+        };
+
+        let mut rows = Vec::new();
+        for ch in 0..m {
+            if amp_hi[ch].is_finite() || du[ch].is_finite() {
+                rows.push(Row::FirstUpper(ch));
+            }
+            if amp_lo[ch].is_finite() || du[ch].is_finite() {
+                rows.push(Row::FirstLower(ch));
+            }
+        }
+        if has_move_limits {
+            for i in 1..nc {
+                for ch in 0..m {
+                    if amp_hi[ch].is_finite() {
+                        rows.push(Row::MoveUpper(i, ch));
+                    }
+                    if amp_lo[ch].is_finite() {
+                        rows.push(Row::MoveLower(i, ch));
+                    }
+                }
+            }
+        }
+        if has_output_limits {
+            for i in 1..=np {
+                for ch in 0..p {
+                    if y_hi[ch].is_finite() {
+                        rows.push(Row::OutUpper(i, ch));
+                    }
+                    if y_lo[ch].is_finite() {
+                        rows.push(Row::OutLower(i, ch));
+                    }
+                }
+            }
+        }
+
+        let nvar = match mode {
+            QpMode::Full => npar,
+            QpMode::Condensed => m,
+        };
+        let mut a = DMatrix::zeros(rows.len(), nvar);
+        for (r, row) in rows.iter().enumerate() {
+            match *row {
+                Row::FirstUpper(ch) => a[(r, ch)] = 1.0,
+                Row::FirstLower(ch) => a[(r, ch)] = -1.0,
+                Row::MoveUpper(i, ch) => a[(r, i * m + ch)] = 1.0,
+                Row::MoveLower(i, ch) => a[(r, i * m + ch)] = -1.0,
+                Row::OutUpper(i, ch) => a.row_mut(r).copy_from(&mpc.cphi.row((i - 1) * p + ch)),
+                Row::OutLower(i, ch) => a.row_mut(r).copy_from(&(-mpc.cphi.row((i - 1) * p + ch))),
+            }
+        }
+
+        // Quadratic term and the map x̂m ↦ linear term.
+        let (p_mat, q_map) = match mode {
+            QpMode::Full => (mpc.hessian.clone(), mpc.phi_t_q_fx.clone()),
+            QpMode::Condensed if npar == m => (mpc.hessian.clone(), mpc.phi_t_q_fx.clone()),
+            QpMode::Condensed => {
+                // Minimizing over the later moves w for a fixed first move v gives
+                // w = −H22⁻¹(H21 v + F2 x), leaving ½vᵀSv + (Gx)ᵀv with
+                // S = H11 − H12 H22⁻¹ H21 and G = F1 − H12 H22⁻¹ F2 (exact elimination).
+                let h = &mpc.hessian;
+                let r = npar - m;
+                let h11 = h.view((0, 0), (m, m));
+                let h12 = h.view((0, m), (m, r));
+                let h22 = h.view((m, m), (r, r)).into_owned();
+                let f1 = mpc.phi_t_q_fx.rows(0, m);
+                let f2 = mpc.phi_t_q_fx.rows(m, r);
+                let ch = h22.cholesky().ok_or(ConstraintError::Hessian)?;
+                let h22_inv_h21 = ch.solve(&h12.transpose());
+                let h22_inv_f2 = ch.solve(&f2.into_owned());
+                let mut s = h11 - h12 * h22_inv_h21;
+                for i in 0..m {
+                    for j in (i + 1)..m {
+                        let v = 0.5 * (s[(i, j)] + s[(j, i)]);
+                        s[(i, j)] = v;
+                        s[(j, i)] = v;
+                    }
+                }
+                let g = f1 - h12 * h22_inv_f2;
+                (s, g)
+            }
+        };
+
+        let mut mu_pred = DMatrix::zeros(nc * m, im.dim());
+        let mut cd_ad = im.cd.clone();
+        for i in 0..nc {
+            mu_pred
+                .view_mut((i * m, 0), (m, im.dim()))
+                .copy_from(&cd_ad);
+            cd_ad = &cd_ad * &im.ad;
+        }
+
+        let q0 = vec![0.0; nvar];
+        // Any finite b for the set-up: the pattern is what matters; b is updated per step.
+        let b0 = vec![1.0; rows.len()];
+        let solver = DefaultSolver::new(
+            &upper_csc(&p_mat),
+            &q0,
+            &dense_csc(&a),
+            &b0,
+            &[NonnegativeConeT(rows.len())],
+            settings(),
+        )
+        .map_err(|e| ConstraintError::Setup(e.to_string()))?;
+        if !solver.is_data_update_allowed() {
+            return Err(ConstraintError::Setup(
+                "Clarabel does not allow data updates for this problem".into(),
+            ));
+        }
+        let nrows = rows.len();
+        Ok(Some(Self {
+            mode,
+            m,
+            p,
+            n,
+            np,
+            npar,
+            amp_lo,
+            amp_hi,
+            du,
+            y_lo,
+            y_hi,
+            has_output_limits,
+            rows,
+            a,
+            full_gain: mpc.full_gain.clone(),
+            q_map,
+            mu_pred,
+            cfx: mpc.cfx.clone(),
+            solver,
+            u_unc: DVector::zeros(npar),
+            mu_buf: DVector::zeros(nc * m),
+            yfree: DVector::zeros(np * p),
+            q_buf: vec![0.0; nvar],
+            b_buf: vec![0.0; nrows],
+            lo: vec![f64::NEG_INFINITY; m],
+            hi: vec![f64::INFINITY; m],
+            ax: DVector::zeros(nrows),
+        }))
+    }
+
+    /// The QP in use.
+    pub fn mode(&self) -> QpMode {
+        self.mode
+    }
+
+    /// Number of inequality rows.
+    pub fn n_rows(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// `true` if output limits are active (the caller must then pass r(k+1..k+Np)).
+    pub fn has_output_limits(&self) -> bool {
+        self.has_output_limits
+    }
+
+    /// The first-move box [lo, hi] of ũ(k) used by the last call (amplitude ∩ rate, with
+    /// amplitude winning on conflict); ±∞ where unbounded.
+    pub fn first_move_box(&self) -> (&[f64], &[f64]) {
+        (&self.lo, &self.hi)
+    }
+
+    /// Computes the constrained first move ũ(k) into `out` (m values).
+    ///
+    /// `xm` = x̂m(k) (n), `xi` = ξ̂(k) (γ·m), `u_prev` = u(k−1) (m), `r_future` =
+    /// r(k+1), …, r(k+Np) stacked (Np·p; only read when output limits are active).
+    /// Allocation-free except inside Clarabel's solve.
+    pub fn first_move(
+        &mut self,
+        xm: &[f64],
+        xi: &[f64],
+        u_prev: &[f64],
+        r_future: &[f64],
+        out: &mut [f64],
+    ) -> MoveReport {
+        let (m, p) = (self.m, self.p);
+        let xm_v = DVectorView::from_slice(xm, self.n);
+        let xi_v = DVectorView::from_slice(xi, self.mu_pred.ncols());
+        // Unconstrained optimum Ũ* = −H⁻¹ΦᵀQ̄Fx x̂m (eq. 18).
+        self.u_unc.gemv(-1.0, &self.full_gain, &xm_v, 0.0);
+        // µ̂(k+i|k) = Cd Ad^i ξ̂(k).
+        self.mu_buf.gemv(1.0, &self.mu_pred, &xi_v, 0.0);
+        // First-move box in ũ: amplitude ∩ rate (eq. 22); amplitude wins on conflict.
+        for (ch, &up) in u_prev[..m].iter().enumerate() {
+            let mu = self.mu_buf[ch];
+            let (alo, ahi) = (self.amp_lo[ch] + mu, self.amp_hi[ch] + mu);
+            let (rlo, rhi) = (-self.du[ch] + up + mu, self.du[ch] + up + mu);
+            let (lo, hi) = (alo.max(rlo), ahi.min(rhi));
+            (self.lo[ch], self.hi[ch]) = if lo <= hi {
+                (lo, hi)
+            } else if rlo > ahi {
+                (ahi, ahi)
+            } else {
+                (alo, alo)
+            };
+        }
+        if self.has_output_limits {
+            self.yfree.gemv(1.0, &self.cfx, &xm_v, 0.0);
+        }
+        for (r, row) in self.rows.iter().enumerate() {
+            self.b_buf[r] = match *row {
+                Row::FirstUpper(ch) => self.hi[ch],
+                Row::FirstLower(ch) => -self.lo[ch],
+                Row::MoveUpper(i, ch) => self.amp_hi[ch] + self.mu_buf[i * m + ch],
+                Row::MoveLower(i, ch) => -(self.amp_lo[ch] + self.mu_buf[i * m + ch]),
+                Row::OutUpper(i, ch) => {
+                    let k = (i - 1) * p + ch;
+                    self.y_hi[ch] - r_future[k] - self.yfree[k]
+                }
+                Row::OutLower(i, ch) => {
+                    let k = (i - 1) * p + ch;
+                    -(self.y_lo[ch] - r_future[k] - self.yfree[k])
+                }
+            };
+        }
+        // Exact skip: if Ũ* satisfies every row it is the constrained optimum.
+        let nvar = self.a.ncols();
+        let x_unc = self.u_unc.rows(0, nvar);
+        self.ax.gemv(1.0, &self.a, &x_unc, 0.0);
+        // (A NaN comparison counts as a violation, hence `partial_cmp`.)
+        let violated = (0..self.rows.len()).any(|r| {
+            !matches!(
+                self.ax[r].partial_cmp(&self.b_buf[r]),
+                Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+            )
+        });
+        if !violated {
+            out[..m].copy_from_slice(&self.u_unc.as_slice()[..m]);
+            return MoveReport::default();
+        }
+
+        // Linear term: f = ΦᵀQ̄Fx x̂m (full) or g = G x̂m (condensed).
+        {
+            let mut q = nalgebra::DVectorViewMut::from_slice(&mut self.q_buf, nvar);
+            q.gemv(1.0, &self.q_map, &xm_v, 0.0);
+        }
+        let updated =
+            self.solver.update_q(&self.q_buf).is_ok() && self.solver.update_b(&self.b_buf).is_ok();
+        let mut report = MoveReport {
+            status: QpStatus::Fallback,
+            iterations: 0,
+            solver_status: None,
+        };
+        let mut ok = false;
+        if updated {
+            self.solver.solve();
+            let sol = &self.solver.solution;
+            report.iterations = sol.iterations;
+            report.solver_status = Some(sol.status.into());
+            ok = matches!(
+                sol.status,
+                SolverStatus::Solved | SolverStatus::AlmostSolved
+            ) && sol.x[..m].iter().all(|v| v.is_finite());
+            if ok {
+                out[..m].copy_from_slice(&sol.x[..m]);
+            }
+        }
+        if !ok {
+            out[..m].copy_from_slice(&self.u_unc.as_slice()[..m]);
+        }
+        // Tolerance-level cleanup (after a solve) or saturation (fallback): the first move
+        // never leaves its box by more than rounding.
+        for ((o, &lo), &hi) in out[..m].iter_mut().zip(&self.lo).zip(&self.hi) {
+            *o = o.max(lo).min(hi);
+        }
+        if ok {
+            report.status = QpStatus::Solved;
+        }
+        report
+    }
+
+    /// Variables of the QP in use (Nc·m full, m condensed).
+    pub fn n_variables(&self) -> usize {
+        self.a.ncols()
+    }
+
+    /// Np (r_future must hold Np·p values when output limits are active).
+    pub fn np(&self) -> usize {
+        self.np
+    }
+
+    /// Nc·m, the full decision vector length.
+    pub fn n_params(&self) -> usize {
+        self.npar
+    }
+}

@@ -1,0 +1,884 @@
+//! The whole observer-based predictive repetitive controller as the FMU runs it:
+//! [`ControllerConfig`] → [`Controller::design`] (all design work) → [`Controller::step`]
+//! (the allocation-free per-sample loop).
+//!
+//! Per sample (SPEC §4; paper eq. 19 and sec. 3): the controller holds ẑ(k) and its output
+//! u(k), which depends on ẑ(k) alone (no direct feedthrough). `step(y(k), r(k))` computes
+//!   ẑ(k+1) = Ao ẑ(k) + Bo u(k) + Kob (y(k) − r(k) − Co ẑ(k))          (eq. 19)
+//! then the next move from ẑ(k+1) = [x̂m; ξ̂]:
+//!   µ̂ = Cd ξ̂,  ũ = −K x̂m (eq. 18) or the constrained move (sec. 3.1),  u = ũ − µ̂.
+
+use crate::augmented::{AugmentedError, AugmentedModel};
+use crate::constraints::{ConstrainedMpc, ConstraintError, Limits, QpStatus};
+use crate::dare::DareOptions;
+use crate::internal_model::{InternalModel, InternalModelError, InternalModelForm};
+use crate::mpc::{InputBasis, Mpc, MpcError};
+use crate::observer::{ObserverDesign, ObserverError, ObserverWeighting, design_observer};
+use nalgebra::{DMatrix, DVector, DVectorView};
+use thiserror::Error;
+
+/// An invalid controller parameter. `name` is the FMU variable name (`Ts`, `Np`, `Nc`,
+/// `rc`, `rob`, `period`, `harmonics`, `internal_model`, `observer_weighting`,
+/// `weight_exponent`, `u1_min`, …) and `allowed` the admissible range.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("invalid parameter `{name}` = {value}: must be {allowed}")]
+pub struct ConfigError {
+    /// FMU variable name.
+    pub name: String,
+    /// The offending value, formatted.
+    pub value: String,
+    /// The allowed range, in words.
+    pub allowed: String,
+}
+
+impl ConfigError {
+    /// Builds the error for parameter `name` with `value` outside `allowed`.
+    pub fn invalid(name: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
+        Self {
+            name: name.to_string(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+/// Controller parameters (SPEC §3, §5, §7). `Default` is the paper's Table 1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerConfig {
+    /// Sampling interval Ts [s] (`Ts`).
+    pub ts: f64,
+    /// Prediction horizon Np (`Np`).
+    pub np: usize,
+    /// Control horizon Nc (`Nc`).
+    pub nc: usize,
+    /// Input weight rc, R = rc·I (`rc`).
+    pub rc: f64,
+    /// Observer measurement weight rob, Rob = rob·I (`rob`).
+    pub rob: f64,
+    /// Period of the reference / disturbance [s] (`period`); period/Ts samples.
+    pub period: f64,
+    /// K, number of harmonics in D(z⁻¹) (`harmonics`).
+    pub harmonics: usize,
+    /// Realization of the internal model (`internal_model`: 0 companion, 1 modal).
+    pub form: InternalModelForm,
+    /// Observer weighting (`observer_weighting`, `weight_exponent`).
+    pub weighting: ObserverWeighting,
+    /// Operating limits (`u1_min`, …, `constrain_all_moves`).
+    pub limits: Limits,
+    /// At-rest start (TRAJECTORY.md "Initial condition") instead of ẑ(0) = 0, u(−1) = 0
+    /// (`start_at_rest`).
+    pub start_at_rest: bool,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            ts: 0.05,
+            np: 20,
+            nc: 6,
+            rc: 0.1,
+            rob: 1e4,
+            period: 20.0,
+            harmonics: 2,
+            form: InternalModelForm::Companion,
+            weighting: ObserverWeighting::Identity,
+            limits: Limits::none(),
+            start_at_rest: true,
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// Checks every parameter (SPEC §5): Ts > 0 finite; Np ≥ 1; 1 ≤ Nc ≤ Np; rc > 0 and
+    /// rob > 0 finite; period/Ts a whole number N ≥ 3 (relative tolerance 1e-9);
+    /// harmonics ≥ 1 with 2K+1 < N; harmonic weighting only with the modal form and a
+    /// finite exponent; limits without NaN, min < max, Δumax > 0.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !(self.ts.is_finite() && self.ts > 0.0) {
+            return Err(ConfigError::invalid("Ts", self.ts, "finite and > 0 [s]"));
+        }
+        if self.np < 1 {
+            return Err(ConfigError::invalid("Np", self.np, ">= 1"));
+        }
+        if self.nc < 1 || self.nc > self.np {
+            return Err(ConfigError::invalid(
+                "Nc",
+                self.nc,
+                format!("in 1..=Np (Np = {})", self.np),
+            ));
+        }
+        if !(self.rc.is_finite() && self.rc > 0.0) {
+            return Err(ConfigError::invalid("rc", self.rc, "finite and > 0"));
+        }
+        if !(self.rob.is_finite() && self.rob > 0.0) {
+            return Err(ConfigError::invalid("rob", self.rob, "finite and > 0"));
+        }
+        let n = self.period_samples_checked()?;
+        if self.harmonics < 1 || 2 * self.harmonics + 1 >= n {
+            return Err(ConfigError::invalid(
+                "harmonics",
+                self.harmonics,
+                format!(
+                    "in 1..={} (2*harmonics+1 < period/Ts = {n}, Nyquist)",
+                    (n - 1).div_ceil(2) - 1
+                ),
+            ));
+        }
+        if let ObserverWeighting::Harmonic { exponent } = self.weighting {
+            if self.form != InternalModelForm::Modal {
+                return Err(ConfigError::invalid(
+                    "observer_weighting",
+                    1,
+                    "0 (identity) unless internal_model = 1 (modal): the harmonic weighting needs the modal form",
+                ));
+            }
+            if !exponent.is_finite() {
+                return Err(ConfigError::invalid(
+                    "weight_exponent",
+                    exponent,
+                    "a finite real number",
+                ));
+            }
+        }
+        self.limits.validate_values()
+    }
+
+    /// N = period/Ts as a whole number (relative tolerance 1e-9), ≥ 3.
+    fn period_samples_checked(&self) -> Result<usize, ConfigError> {
+        let allowed = || format!("a finite whole multiple (>= 3) of Ts = {} s", self.ts);
+        if !(self.period.is_finite() && self.period > 0.0) {
+            return Err(ConfigError::invalid("period", self.period, allowed()));
+        }
+        let ratio = self.period / self.ts;
+        let n = ratio.round();
+        let whole = (ratio - n).abs() <= 1e-9 * ratio;
+        if !whole || !(3.0..=1e12).contains(&n) {
+            return Err(ConfigError::invalid("period", self.period, allowed()));
+        }
+        Ok(n as usize)
+    }
+
+    /// N = period/Ts samples per period (call [`ControllerConfig::validate`] first).
+    pub fn period_samples(&self) -> Option<usize> {
+        self.period_samples_checked().ok()
+    }
+}
+
+/// Why the controller cannot be designed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DesignError {
+    /// A parameter is invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The plant matrices or the reference have inconsistent sizes.
+    #[error("controller design: {0}")]
+    Dimensions(String),
+    /// NaN or infinity in the plant matrices or r(0).
+    #[error("controller design: non-finite value in {0}")]
+    NonFinite(&'static str),
+    /// Internal model.
+    #[error(transparent)]
+    InternalModel(#[from] InternalModelError),
+    /// Augmented model.
+    #[error(transparent)]
+    Augmented(#[from] AugmentedError),
+    /// Observer (including a failed Riccati equation).
+    #[error(transparent)]
+    Observer(#[from] ObserverError),
+    /// Predictive controller.
+    #[error(transparent)]
+    Mpc(#[from] MpcError),
+    /// Constrained move set-up.
+    #[error(transparent)]
+    Constraint(#[from] ConstraintError),
+    /// The at-rest input u* = Gm(1)⁻¹ r(0) does not exist.
+    #[error(
+        "at-rest start: the model's DC gain Gm(1) = Cm (I - Am)^-1 Bm is singular; use start_at_rest = false"
+    )]
+    SingularDcGain,
+    /// A supplied block structure of Am is not a contiguous block-diagonal partition.
+    #[error("Am block structure: {0}")]
+    Blocks(String),
+}
+
+/// Why a step or a restore was refused (the state is left unchanged).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum StepError {
+    /// Wrong slice length.
+    #[error("{what}: expected {expected} values, got {got}")]
+    Dimensions {
+        /// which input
+        what: &'static str,
+        /// expected length
+        expected: usize,
+        /// actual length
+        got: usize,
+    },
+    /// NaN or infinite input.
+    #[error("{what}[{index}] = {value} is not finite")]
+    NonFinite {
+        /// which input
+        what: &'static str,
+        /// 0-based index
+        index: usize,
+        /// the value
+        value: f64,
+    },
+}
+
+/// What a step did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StepResult {
+    /// How the new move was obtained (`qp_status`).
+    pub qp_status: QpStatus,
+    /// Interior-point iterations of the QP (0 if none was solved).
+    pub qp_iterations: u32,
+}
+
+/// Plain-data snapshot of the controller's run-time state (for FMU get/set state).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ControllerState {
+    /// k.
+    pub sample: u64,
+    /// ẑ(k).
+    pub z_hat: Vec<f64>,
+    /// u(k).
+    pub u: Vec<f64>,
+    /// u(k−1).
+    pub u_prev: Vec<f64>,
+    /// µ̂(k).
+    pub mu: Vec<f64>,
+    /// Status of the move u(k).
+    pub qp_status: QpStatus,
+}
+
+/// Structured form of Ad for the fast observer step.
+#[derive(Debug, Clone)]
+enum AdStructure {
+    /// First block row coefficients −d_1 … −d_γ (companion).
+    Companion(Vec<f64>),
+    /// (cos ω_k, sin ω_k) per harmonic (modal), read from Ad itself.
+    Modal(Vec<(f64, f64)>),
+}
+
+/// The designed controller and its run-time state.
+#[derive(Debug)]
+pub struct Controller {
+    config: ControllerConfig,
+    n: usize,
+    m: usize,
+    period_samples: usize,
+    im: InternalModel,
+    aug: AugmentedModel,
+    obs: ObserverDesign,
+    mpc: Mpc,
+    constrained: Option<ConstrainedMpc>,
+    blocks: Vec<(usize, usize)>,
+    am: DMatrix<f64>,
+    bm: DMatrix<f64>,
+    cm: DMatrix<f64>,
+    ad: AdStructure,
+    u_star: Vec<f64>,
+    // Run-time state.
+    sample: u64,
+    z: DVector<f64>,
+    u: DVector<f64>,
+    u_prev: DVector<f64>,
+    mu: DVector<f64>,
+    qp_status: QpStatus,
+    // Buffers.
+    z_next: DVector<f64>,
+    innov: DVector<f64>,
+    v: DVector<f64>,
+    u_tilde: Vec<f64>,
+    preview: Vec<f64>,
+}
+
+/// Finest partition of 0..n into contiguous diagonal blocks of `a` (entries outside the
+/// blocks are exactly zero), as (offset, size).
+pub fn detect_blocks(a: &DMatrix<f64>) -> Vec<(usize, usize)> {
+    let n = a.nrows();
+    // reach[r]: the largest index coupled to r in either direction.
+    let reach: Vec<usize> = (0..n)
+        .map(|r| {
+            (0..n)
+                .rev()
+                .find(|&j| a[(r, j)] != 0.0 || a[(j, r)] != 0.0)
+                .unwrap_or(r)
+                .max(r)
+        })
+        .collect();
+    let mut blocks = Vec::new();
+    let mut start = 0;
+    while start < n {
+        let mut end = reach[start];
+        let mut r = start;
+        while r <= end {
+            end = end.max(reach[r]);
+            r += 1;
+        }
+        blocks.push((start, end + 1 - start));
+        start = end + 1;
+    }
+    blocks
+}
+
+fn check_blocks(a: &DMatrix<f64>, blocks: &[(usize, usize)]) -> Result<(), DesignError> {
+    let n = a.nrows();
+    let mut next = 0;
+    let mut owner = vec![0usize; n];
+    for (b, &(off, size)) in blocks.iter().enumerate() {
+        if off != next || size == 0 {
+            return Err(DesignError::Blocks(format!(
+                "block {b} = ({off}, {size}) does not start at {next} or is empty"
+            )));
+        }
+        for o in owner.iter_mut().skip(off).take(size) {
+            *o = b;
+        }
+        next = off + size;
+    }
+    if next != n {
+        return Err(DesignError::Blocks(format!(
+            "blocks cover {next} of {n} states"
+        )));
+    }
+    for i in 0..n {
+        for j in 0..n {
+            if owner[i] != owner[j] && a[(i, j)] != 0.0 {
+                return Err(DesignError::Blocks(format!(
+                    "Am[{i}, {j}] = {} lies outside the blocks",
+                    a[(i, j)]
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_finite(what: &'static str, v: &[f64]) -> Result<(), StepError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(StepError::NonFinite {
+            what,
+            index,
+            value: v[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+fn check_len(what: &'static str, v: &[f64], expected: usize) -> Result<(), StepError> {
+    if v.len() == expected {
+        Ok(())
+    } else {
+        Err(StepError::Dimensions {
+            what,
+            expected,
+            got: v.len(),
+        })
+    }
+}
+
+impl Controller {
+    /// Designs the controller for the discrete model (Am, Bm, Cm) (square: m inputs,
+    /// m outputs) and the reference r(0) at the start. Detects the block-diagonal
+    /// structure of Am for the fast observer step. See [`Controller::design_with_blocks`].
+    pub fn design(
+        config: ControllerConfig,
+        am: &DMatrix<f64>,
+        bm: &DMatrix<f64>,
+        cm: &DMatrix<f64>,
+        r0: &[f64],
+    ) -> Result<Self, DesignError> {
+        Self::design_with_blocks(config, am, bm, cm, None, r0)
+    }
+
+    /// Does all design work: validation, internal model (eq. 4, 5, 24), augmented model
+    /// (eq. 5), filter DARE and Kob (eq. 6, 19), MPC gain (eqs. 14–18), the QP set-up
+    /// (sec. 3.1) and the start: with `start_at_rest`, u* = Gm(1)⁻¹ r(0),
+    /// Gm(1) = Cm (I − Am)⁻¹ Bm, ẑ(0) = [0; ξ*] with Cd ξ* = −u*, u(−1) = u*; otherwise
+    /// ẑ(0) = 0, u(−1) = 0. Then u(0) is computed from ẑ(0) (constrained if limits, with the
+    /// reference preview held at r(0)).
+    ///
+    /// `blocks` optionally gives the block-diagonal structure of Am as (offset, size); it is
+    /// checked (entries outside must be exactly zero). `None` detects it.
+    pub fn design_with_blocks(
+        config: ControllerConfig,
+        am: &DMatrix<f64>,
+        bm: &DMatrix<f64>,
+        cm: &DMatrix<f64>,
+        blocks: Option<&[(usize, usize)]>,
+        r0: &[f64],
+    ) -> Result<Self, DesignError> {
+        config.validate()?;
+        let n = am.nrows();
+        let m = bm.ncols();
+        if am.ncols() != n || bm.nrows() != n || cm.ncols() != n || n == 0 || m == 0 {
+            return Err(DesignError::Dimensions(format!(
+                "Am {:?}, Bm {:?}, Cm {:?}",
+                am.shape(),
+                bm.shape(),
+                cm.shape()
+            )));
+        }
+        if cm.nrows() != m {
+            return Err(DesignError::Dimensions(format!(
+                "the plant must be square (m inputs = m outputs), got {m} inputs and {} outputs",
+                cm.nrows()
+            )));
+        }
+        if r0.len() != m {
+            return Err(DesignError::Dimensions(format!(
+                "r(0) has {} values, expected {m}",
+                r0.len()
+            )));
+        }
+        for (what, mat) in [("Am", am), ("Bm", bm), ("Cm", cm)] {
+            if mat.iter().any(|v| !v.is_finite()) {
+                return Err(DesignError::NonFinite(what));
+            }
+        }
+        if r0.iter().any(|v| !v.is_finite()) {
+            return Err(DesignError::NonFinite("r(0)"));
+        }
+        config.limits.validate(m, m)?;
+        let blocks = match blocks {
+            Some(b) => {
+                check_blocks(am, b)?;
+                b.to_vec()
+            }
+            None => detect_blocks(am),
+        };
+        let period_samples = config
+            .period_samples()
+            .expect("validated period has a whole number of samples");
+
+        let im = InternalModel::new(config.form, config.harmonics, period_samples, m)?;
+        let aug = AugmentedModel::new(am, bm, cm, &im)?;
+        let obs = design_observer(
+            &aug,
+            &im,
+            config.weighting,
+            config.rob,
+            &DareOptions::default(),
+        )?;
+        let mpc = Mpc::new(
+            am,
+            bm,
+            cm,
+            config.np,
+            config.nc,
+            config.rc,
+            InputBasis::Pulse,
+        )?;
+        let constrained = ConstrainedMpc::new(&mpc, &im, &config.limits)?;
+
+        let ad = match im.form {
+            InternalModelForm::Companion => {
+                AdStructure::Companion((0..im.gamma()).map(|j| im.ad[(0, j * m)]).collect())
+            }
+            InternalModelForm::Modal => AdStructure::Modal(
+                (1..=im.harmonics)
+                    .map(|k| {
+                        let a = (2 * k - 1) * m;
+                        (im.ad[(a, a)], im.ad[(a + m, a)])
+                    })
+                    .collect(),
+            ),
+        };
+
+        let nz = aug.nz();
+        let mut z = DVector::zeros(nz);
+        let mut u_prev = DVector::zeros(m);
+        let mut u_star = vec![0.0; m];
+        if config.start_at_rest {
+            let eye = DMatrix::<f64>::identity(n, n);
+            let x_dc = (eye - am)
+                .lu()
+                .solve(bm)
+                .ok_or(DesignError::SingularDcGain)?;
+            let g1 = cm * x_dc;
+            let us = g1
+                .lu()
+                .solve(&DVector::from_column_slice(r0))
+                .ok_or(DesignError::SingularDcGain)?;
+            if us.iter().any(|v| !v.is_finite()) {
+                return Err(DesignError::SingularDcGain);
+            }
+            u_star.copy_from_slice(us.as_slice());
+            z.rows_mut(n, im.dim())
+                .copy_from(&im.at_rest_state(&u_star));
+            u_prev.copy_from_slice(&u_star);
+        }
+
+        let np = config.np;
+        let mut ctrl = Self {
+            config,
+            n,
+            m,
+            period_samples,
+            im,
+            aug,
+            obs,
+            mpc,
+            constrained,
+            blocks,
+            am: am.clone(),
+            bm: bm.clone(),
+            cm: cm.clone(),
+            ad,
+            u_star,
+            sample: 0,
+            z,
+            u: DVector::zeros(m),
+            u_prev,
+            mu: DVector::zeros(m),
+            qp_status: QpStatus::Unconstrained,
+            z_next: DVector::zeros(nz),
+            innov: DVector::zeros(m),
+            v: DVector::zeros(m),
+            u_tilde: vec![0.0; m],
+            preview: vec![0.0; np * m],
+        };
+        ctrl.fill_preview_hold(r0);
+        ctrl.compute_move();
+        Ok(ctrl)
+    }
+
+    fn fill_preview_hold(&mut self, r: &[f64]) {
+        let m = self.m;
+        for chunk in self.preview.chunks_exact_mut(m) {
+            chunk.copy_from_slice(r);
+        }
+    }
+
+    /// u(k) = ũ(k) − µ̂(k) from the current ẑ(k), u(k−1) and the reference preview.
+    fn compute_move(&mut self) -> StepResult {
+        let (n, m) = (self.n, self.m);
+        let nd = self.im.dim();
+        let xm = self.z.rows(0, n);
+        let xi = self.z.rows(n, nd);
+        // µ̂ = Cd ξ̂.
+        match self.ad {
+            AdStructure::Companion(_) => self.mu.copy_from(&xi.rows(0, m)),
+            AdStructure::Modal(_) => {
+                self.mu.copy_from(&xi.rows(0, m));
+                for k in 1..=self.im.harmonics {
+                    self.mu += xi.rows((2 * k - 1) * m, m);
+                }
+            }
+        }
+        let mut result = StepResult::default();
+        match self.constrained.as_mut() {
+            None => {
+                // ũ = −K x̂m (eq. 18, first block row).
+                let mut ut = nalgebra::DVectorViewMut::from_slice(&mut self.u_tilde, m);
+                ut.gemv(-1.0, &self.mpc.gain, &xm, 0.0);
+            }
+            Some(c) => {
+                let report = c.first_move(
+                    xm.as_slice(),
+                    xi.as_slice(),
+                    self.u_prev.as_slice(),
+                    &self.preview,
+                    &mut self.u_tilde,
+                );
+                result.qp_status = report.status;
+                result.qp_iterations = report.iterations;
+            }
+        }
+        for i in 0..m {
+            self.u[i] = self.u_tilde[i] - self.mu[i];
+        }
+        self.qp_status = result.qp_status;
+        result
+    }
+
+    /// ẑ(k+1) = Ao ẑ(k) + Bo u(k) + Kob e, e = y − r − Co ẑ(k) (eq. 19), exploiting the
+    /// structure: block-diagonal Am, Bm·Cd ξ̂ = Bm µ̂, companion shift or modal rotations
+    /// for Ad, and one dense nz × m product for Kob·e.
+    fn observer_update(&mut self, y: &[f64], r: &[f64]) {
+        let (n, m) = (self.n, self.m);
+        let nd = self.im.dim();
+        // Innovation e = (y − r) − Cm x̂m.
+        for i in 0..m {
+            self.innov[i] = y[i] - r[i];
+        }
+        let xm = self.z.rows(0, n);
+        self.innov.gemv(-1.0, &self.cm, &xm, 1.0);
+        // v = u + µ̂ (µ̂ = Cd ξ̂ was computed with u(k)).
+        self.v.copy_from(&self.u);
+        self.v += &self.mu;
+        // x̂m(k+1) = Am x̂m + Bm (u + µ̂).
+        {
+            let (z, z_next) = (&self.z, &mut self.z_next);
+            for &(off, size) in &self.blocks {
+                let a = self.am.view((off, off), (size, size));
+                let mut dst = z_next.rows_mut(off, size);
+                dst.gemv(1.0, &a, &z.rows(off, size), 0.0);
+            }
+            let mut xn = z_next.rows_mut(0, n);
+            xn.gemv(1.0, &self.bm, &self.v, 1.0);
+        }
+        // ξ̂(k+1) = Ad ξ̂.
+        {
+            let xi = self.z.rows(n, nd);
+            let mut xn = self.z_next.rows_mut(n, nd);
+            match &self.ad {
+                AdStructure::Companion(row) => {
+                    for i in 0..m {
+                        let mut acc = 0.0;
+                        for (j, &c) in row.iter().enumerate() {
+                            acc += c * xi[j * m + i];
+                        }
+                        xn[i] = acc;
+                    }
+                    for j in m..nd {
+                        xn[j] = xi[j - m];
+                    }
+                }
+                AdStructure::Modal(rot) => {
+                    for i in 0..m {
+                        xn[i] = xi[i];
+                    }
+                    for (k, &(c, s)) in rot.iter().enumerate() {
+                        let a = (2 * k + 1) * m;
+                        for i in 0..m {
+                            let (ck, sk) = (xi[a + i], xi[a + m + i]);
+                            xn[a + i] = c * ck - s * sk;
+                            xn[a + m + i] = s * ck + c * sk;
+                        }
+                    }
+                }
+            }
+        }
+        // + Kob e.
+        self.z_next.gemv(1.0, &self.obs.kob, &self.innov, 1.0);
+        std::mem::swap(&mut self.z, &mut self.z_next);
+    }
+
+    /// One sample with the reference preview held at r(k) (see
+    /// [`Controller::step_with_preview`]).
+    pub fn step(&mut self, y: &[f64], r: &[f64]) -> Result<StepResult, StepError> {
+        check_len("y", y, self.m)?;
+        check_len("r", r, self.m)?;
+        check_finite("y", y)?;
+        check_finite("r", r)?;
+        self.fill_preview_hold(r);
+        Ok(self.step_unchecked(y, r))
+    }
+
+    /// One sample: uses y(k), r(k) and the held u(k) to compute ẑ(k+1) (eq. 19), advances
+    /// k, and computes u(k+1). `preview` = r(k+2), …, r(k+1+Np) stacked (Np·m values), the
+    /// reference over the horizon of the new move; only output limits read it.
+    /// Allocation-free (except inside Clarabel when a QP is solved). Invalid input leaves
+    /// the state unchanged.
+    pub fn step_with_preview(
+        &mut self,
+        y: &[f64],
+        r: &[f64],
+        preview: &[f64],
+    ) -> Result<StepResult, StepError> {
+        check_len("y", y, self.m)?;
+        check_len("r", r, self.m)?;
+        check_len("preview", preview, self.config.np * self.m)?;
+        check_finite("y", y)?;
+        check_finite("r", r)?;
+        check_finite("preview", preview)?;
+        self.preview.copy_from_slice(preview);
+        Ok(self.step_unchecked(y, r))
+    }
+
+    fn step_unchecked(&mut self, y: &[f64], r: &[f64]) -> StepResult {
+        self.observer_update(y, r);
+        self.sample += 1;
+        self.u_prev.copy_from(&self.u);
+        self.compute_move()
+    }
+
+    /// Recomputes u(k) from the current ẑ(k) and u(k−1) with a reference preview
+    /// r(k+1), …, r(k+Np) (only output limits use it), e.g. at start when the future
+    /// reference is known.
+    pub fn recompute_move_with_preview(
+        &mut self,
+        preview: &[f64],
+    ) -> Result<StepResult, StepError> {
+        check_len("preview", preview, self.config.np * self.m)?;
+        check_finite("preview", preview)?;
+        self.preview.copy_from_slice(preview);
+        Ok(self.compute_move())
+    }
+
+    /// The dense eq. 19 update Ao ẑ + Bo u + Kob (y − r − Co ẑ) of the current state, for
+    /// checking the structured step.
+    pub fn observer_update_dense(&self, y: &[f64], r: &[f64]) -> DVector<f64> {
+        let e = DVector::from_iterator(self.m, y.iter().zip(r).map(|(a, b)| a - b));
+        crate::observer::predict_dense(&self.aug, &self.obs.kob, &self.z, &self.u, &e)
+    }
+
+    /// u(k), the output at the current sample.
+    pub fn u(&self) -> &[f64] {
+        self.u.as_slice()
+    }
+
+    /// µ̂(k) = Cd ξ̂(k).
+    pub fn mu(&self) -> &[f64] {
+        self.mu.as_slice()
+    }
+
+    /// ẑ(k) = [x̂m; ξ̂].
+    pub fn z_hat(&self) -> &[f64] {
+        self.z.as_slice()
+    }
+
+    /// k.
+    pub fn sample(&self) -> u64 {
+        self.sample
+    }
+
+    /// u(k−1).
+    pub fn u_prev(&self) -> &[f64] {
+        self.u_prev.as_slice()
+    }
+
+    /// Status of the move u(k).
+    pub fn qp_status(&self) -> QpStatus {
+        self.qp_status
+    }
+
+    /// The at-rest input u* (zero when `start_at_rest` is false).
+    pub fn u_star(&self) -> &[f64] {
+        &self.u_star
+    }
+
+    /// Snapshot of the run-time state.
+    pub fn state(&self) -> ControllerState {
+        ControllerState {
+            sample: self.sample,
+            z_hat: self.z.as_slice().to_vec(),
+            u: self.u.as_slice().to_vec(),
+            u_prev: self.u_prev.as_slice().to_vec(),
+            mu: self.mu.as_slice().to_vec(),
+            qp_status: self.qp_status,
+        }
+    }
+
+    /// Restores a snapshot taken from a controller with the same design.
+    pub fn restore(&mut self, s: &ControllerState) -> Result<(), StepError> {
+        check_len("z_hat", &s.z_hat, self.z.len())?;
+        check_len("u", &s.u, self.m)?;
+        check_len("u_prev", &s.u_prev, self.m)?;
+        check_len("mu", &s.mu, self.m)?;
+        check_finite("z_hat", &s.z_hat)?;
+        check_finite("u", &s.u)?;
+        check_finite("u_prev", &s.u_prev)?;
+        check_finite("mu", &s.mu)?;
+        self.sample = s.sample;
+        self.z.copy_from_slice(&s.z_hat);
+        self.u.copy_from_slice(&s.u);
+        self.u_prev.copy_from_slice(&s.u_prev);
+        self.mu.copy_from_slice(&s.mu);
+        self.qp_status = s.qp_status;
+        Ok(())
+    }
+
+    /// The configuration designed for.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// N, samples per period.
+    pub fn period_samples(&self) -> usize {
+        self.period_samples
+    }
+
+    /// n, plant states; m, inputs (= outputs).
+    pub fn dims(&self) -> (usize, usize) {
+        (self.n, self.m)
+    }
+
+    /// The internal model (Ad, Cd).
+    pub fn internal_model(&self) -> &InternalModel {
+        &self.im
+    }
+
+    /// The augmented model (Ao, Bo, Co) of eq. 5.
+    pub fn augmented(&self) -> &AugmentedModel {
+        &self.aug
+    }
+
+    /// Ao.
+    pub fn ao(&self) -> &DMatrix<f64> {
+        &self.aug.ao
+    }
+
+    /// Bo.
+    pub fn bo(&self) -> &DMatrix<f64> {
+        &self.aug.bo
+    }
+
+    /// Co.
+    pub fn co(&self) -> &DMatrix<f64> {
+        &self.aug.co
+    }
+
+    /// Kob.
+    pub fn kob(&self) -> &DMatrix<f64> {
+        &self.obs.kob
+    }
+
+    /// The observer design (Kob, P, Q, R, DARE figures).
+    pub fn observer(&self) -> &ObserverDesign {
+        &self.obs
+    }
+
+    /// Doubling steps of the observer DARE.
+    pub fn dare_iterations(&self) -> usize {
+        self.obs.dare_iterations
+    }
+
+    /// Relative residual of the observer DARE.
+    pub fn dare_residual(&self) -> f64 {
+        self.obs.dare_residual
+    }
+
+    /// The predictive controller (Fx, Φ, H, gains).
+    pub fn mpc(&self) -> &Mpc {
+        &self.mpc
+    }
+
+    /// K, ũ = −K x̂m.
+    pub fn mpc_gain(&self) -> &DMatrix<f64> {
+        &self.mpc.gain
+    }
+
+    /// The unconstrained control law u = −Kz ẑ with Kz = [K, Cd].
+    pub fn state_feedback(&self) -> DMatrix<f64> {
+        let mut kz = DMatrix::zeros(self.m, self.aug.nz());
+        kz.view_mut((0, 0), (self.m, self.n))
+            .copy_from(&self.mpc.gain);
+        kz.view_mut((0, self.n), (self.m, self.im.dim()))
+            .copy_from(&self.im.cd);
+        kz
+    }
+
+    /// The constrained-move solver, if limits are active.
+    pub fn constraints(&self) -> Option<&ConstrainedMpc> {
+        self.constrained.as_ref()
+    }
+
+    /// The diagonal blocks (offset, size) of Am used by the observer step.
+    pub fn blocks(&self) -> &[(usize, usize)] {
+        &self.blocks
+    }
+
+    /// Am, Bm, Cm of the design model.
+    pub fn model(&self) -> (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>) {
+        (&self.am, &self.bm, &self.cm)
+    }
+
+    /// x̂m(k) as a view.
+    pub fn xm_hat(&self) -> DVectorView<'_, f64> {
+        self.z.rows(0, self.n)
+    }
+}

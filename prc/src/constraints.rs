@@ -685,6 +685,12 @@ impl ConstrainedMpc {
         report
     }
 
+    /// Primal solution of the last QP solved (Ũ in full mode, ũ(k) in condensed mode),
+    /// before the first-move projection; stale when the last call skipped the QP.
+    pub fn last_solution(&self) -> &[f64] {
+        &self.solver.solution.x
+    }
+
     /// Variables of the QP in use (Nc·m full, m condensed).
     pub fn n_variables(&self) -> usize {
         self.a.ncols()

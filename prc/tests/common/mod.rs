@@ -21,7 +21,10 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix
     big.view_mut((0, 0), (n, n)).copy_from(&(a * h));
     big.view_mut((0, n), (n, m)).copy_from(&(b * h));
     let e = big.exp();
-    (e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, m)).into_owned())
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, m)).into_owned(),
+    )
 }
 
 /// SPEC §2 ccf16 realization of b(s)/a(s) (descending powers) in seconds: (A, B, C).
@@ -30,8 +33,16 @@ pub fn ccf16(num: &[f64], den: &[f64]) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f
     let mut b = vec![0.0; n + 1 - num.len()];
     b.extend_from_slice(num);
     let w0: f64 = 16.0;
-    let a_s: Vec<f64> = den.iter().enumerate().map(|(i, v)| v * w0.powi((n - i) as i32)).collect();
-    let b_s: Vec<f64> = b.iter().enumerate().map(|(i, v)| v * w0.powi((n - i) as i32)).collect();
+    let a_s: Vec<f64> = den
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v * w0.powi((n - i) as i32))
+        .collect();
+    let b_s: Vec<f64> = b
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v * w0.powi((n - i) as i32))
+        .collect();
     let a0 = a_s[0];
     let mut a = DMatrix::zeros(n, n);
     for j in 0..n {
@@ -56,7 +67,11 @@ pub fn arm(h: f64) -> TestPlant {
             .as_array()
             .unwrap()
             .iter()
-            .map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)).unwrap())
+            .map(|v| {
+                v.as_float()
+                    .or_else(|| v.as_integer().map(|i| i as f64))
+                    .unwrap()
+            })
             .collect()
     };
     // Order G11, G12, G21, G22; (output, input) of each.

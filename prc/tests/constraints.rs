@@ -1,6 +1,9 @@
 //! Constrained move (sec. 3.1, eq. 22): limits are respected, the QP agrees with
 //! brute-force solutions computed here, condensed = full, infeasibility falls back.
 
+// Channel loops index several arrays at once; iterators would hide the math.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::Rng;

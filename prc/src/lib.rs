@@ -16,3 +16,4 @@ pub mod model;
 pub mod mpc;
 pub mod observer;
 pub mod realization;
+pub mod reduced_observer;

@@ -5,6 +5,7 @@
 //! Ao = [[Am, Bm·Cd], [0, Ad]], Bo = [Bm; 0], Co = [Cm, 0].
 //! (The paper writes B̄m = [Bm 0] for the companion ξ; Bm·Cd is the same matrix and also
 //! holds for the modal form, where µ = Cd ξ is not the first block of ξ.)
+#![warn(missing_docs)]
 
 use crate::internal_model::InternalModel;
 use nalgebra::DMatrix;

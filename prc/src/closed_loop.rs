@@ -6,6 +6,7 @@
 //!   [[Ap, −Bp G Kz], [Kob Cp, Ao − Bo Kz − Kob Co]],  Kz = [K, Cd],  G = diag(gain).
 //! With plant = model its eigenvalues are those of Am − Bm K and of Ao − Kob Co
 //! (separation principle), which the tests use as a cross-check.
+#![warn(missing_docs)]
 
 use crate::constraints::QpStatus;
 use crate::controller::{Controller, StepError};

@@ -21,6 +21,7 @@
 //! Where amplitude and rate limits of a channel conflict (empty intersection, possible
 //! e.g. right after a start away from the limits), amplitude wins: the first move is fixed
 //! at the amplitude bound nearest to the rate interval.
+#![warn(missing_docs)]
 
 use crate::controller::ConfigError;
 use crate::internal_model::InternalModel;

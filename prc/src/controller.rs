@@ -7,6 +7,7 @@
 //!   ẑ(k+1) = Ao ẑ(k) + Bo u(k) + Kob (y(k) − r(k) − Co ẑ(k))          (eq. 19)
 //! then the next move from ẑ(k+1) = [x̂m; ξ̂]:
 //!   µ̂ = Cd ξ̂,  ũ = −K x̂m (eq. 18) or the constrained move (sec. 3.1),  u = ũ − µ̂.
+#![warn(missing_docs)]
 
 use crate::augmented::{AugmentedError, AugmentedModel};
 use crate::constraints::{ConstrainedMpc, ConstraintError, Limits, QpStatus};
@@ -161,6 +162,38 @@ impl ControllerConfig {
     /// N = period/Ts samples per period (call [`ControllerConfig::validate`] first).
     pub fn period_samples(&self) -> Option<usize> {
         self.period_samples_checked().ok()
+    }
+}
+
+/// `internal_model` (FMU Integer) → form: 0 companion, 1 modal.
+pub fn form_from_code(code: i32) -> Result<InternalModelForm, ConfigError> {
+    match code {
+        0 => Ok(InternalModelForm::Companion),
+        1 => Ok(InternalModelForm::Modal),
+        _ => Err(ConfigError::invalid(
+            "internal_model",
+            code,
+            "0 (companion) or 1 (modal)",
+        )),
+    }
+}
+
+/// `observer_weighting` (FMU Integer) and `weight_exponent` → weighting: 0 identity
+/// (paper), 1 harmonic (SPEC §7; the exponent must be finite).
+pub fn weighting_from_code(code: i32, exponent: f64) -> Result<ObserverWeighting, ConfigError> {
+    match code {
+        0 => Ok(ObserverWeighting::Identity),
+        1 if exponent.is_finite() => Ok(ObserverWeighting::Harmonic { exponent }),
+        1 => Err(ConfigError::invalid(
+            "weight_exponent",
+            exponent,
+            "a finite real number",
+        )),
+        _ => Err(ConfigError::invalid(
+            "observer_weighting",
+            code,
+            "0 (identity, paper) or 1 (harmonic, needs internal_model = 1)",
+        )),
     }
 }
 

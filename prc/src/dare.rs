@@ -22,6 +22,7 @@
 //! are symmetrized after every step so rounding cannot build up an antisymmetric part.
 //! Doubling does not correct its own rounding errors; on badly conditioned problems the
 //! result is polished by Newton steps whose Stein equations are solved by doubling too.
+#![warn(missing_docs)]
 
 use nalgebra::DMatrix;
 use thiserror::Error;

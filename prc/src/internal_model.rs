@@ -9,6 +9,7 @@
 //!   rounding of the d_j already moves the roots off the unit circle beyond K ≈ 3.
 //! - [`InternalModelForm::Modal`] stacks a constant and K rotations, whose eigenvalues
 //!   are exactly cos ω ± i sin ω for any K.
+#![warn(missing_docs)]
 
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;

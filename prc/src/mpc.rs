@@ -13,6 +13,7 @@
 //! L(j) = [0 … I … 0] (I in block j) for j < Nc and 0 afterwards, so Φ is exactly the
 //! lower block-triangular matrix of eq. 16. A Laguerre basis (Wang 2009) only needs another
 //! L(j).
+#![warn(missing_docs)]
 
 use nalgebra::DMatrix;
 use thiserror::Error;

@@ -6,6 +6,7 @@
 //! stabilizing solution of the filter DARE P = Ao P Aoᵀ − Ao P Coᵀ (Co P Coᵀ + R)⁻¹ Co P Aoᵀ + Q
 //! (MATLAB: `dlqr(Ao', Co', Q, R)'`). The reference enters as an output disturbance with a
 //! negative sign (eq. 19), so ẑ estimates the error-coordinate state of y − r.
+#![warn(missing_docs)]
 
 use crate::augmented::AugmentedModel;
 use crate::dare::{DareError, DareOptions, solve_filter_dare};

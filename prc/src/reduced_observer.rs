@@ -19,6 +19,7 @@
 //! Note on tracking: with ũ = −K xm the loop converges to µ̂ → d − (CmBm)⁻¹ r(k+1)
 //! (for signals in D) and the tracking error to e(k+1) = Cm (Am − Bm K) xm(k): zero for
 //! regulation, small for tracking when the MPC is close to output-deadbeat.
+#![warn(missing_docs)]
 
 use crate::dare::{DareError, DareOptions, solve_filter_dare};
 use crate::internal_model::InternalModel;

@@ -164,6 +164,22 @@ fn validation_names_parameter_and_range() {
             "{msg}"
         );
     }
+    // Integer codes of the FMU parameters.
+    use prc::controller::{form_from_code, weighting_from_code};
+    assert_eq!(form_from_code(1), Ok(InternalModelForm::Modal));
+    assert_eq!(form_from_code(2).unwrap_err().name, "internal_model");
+    assert_eq!(
+        weighting_from_code(0, f64::NAN),
+        Ok(ObserverWeighting::Identity)
+    );
+    assert_eq!(
+        weighting_from_code(-1, 1.0).unwrap_err().name,
+        "observer_weighting"
+    );
+    assert_eq!(
+        weighting_from_code(1, f64::INFINITY).unwrap_err().name,
+        "weight_exponent"
+    );
     // Edge cases that are valid.
     assert!(ControllerConfig { nc: 20, ..d() }.validate().is_ok());
     assert!(

@@ -582,6 +582,9 @@ impl ConstrainedMpc {
     /// `xm` = x̂m(k) (n), `xi` = ξ̂(k) (γ·m), `u_prev` = u(k−1) (m), `r_future` =
     /// r(k+1), …, r(k+Np) stacked (Np·p; only read when output limits are active).
     /// Allocation-free except inside Clarabel's solve.
+    ///
+    /// # Panics
+    /// If a slice is shorter than stated (the controller checks the lengths).
     pub fn first_move(
         &mut self,
         xm: &[f64],

@@ -164,6 +164,9 @@ impl ReducedObserver {
     }
 
     /// β̂(k+1) from β̂(k), y(k) − r(k), the measured xm(k) and the applied u(k) (eq. 21).
+    ///
+    /// # Panics
+    /// If a slice is shorter than the model's dimensions (as [`ReducedObserver::mu_hat`]).
     pub fn update(&mut self, xm: &[f64], y: &[f64], r: &[f64], u: &[f64]) {
         self.set_error(y, r);
         let xm = DVectorView::from_slice(xm, self.kr_cm_am.ncols());

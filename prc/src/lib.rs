@@ -5,8 +5,17 @@
 //! controller side (`internal_model` → `augmented` → `dare` → `observer`, `mpc`,
 //! `constraints`, `controller`) and the built-in reference (`trajectory`).
 
+pub mod augmented;
+pub mod closed_loop;
+pub mod constraints;
+pub mod controller;
+pub mod dare;
 pub mod discretize;
+pub mod internal_model;
 pub mod model;
+pub mod mpc;
+pub mod observer;
 pub mod plant;
 pub mod realization;
+pub mod reduced_observer;
 pub mod trajectory;

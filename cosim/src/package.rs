@@ -25,12 +25,20 @@ pub struct FmuCrate {
 }
 
 /// The FMUs this workspace builds.
-pub const FMUS: &[FmuCrate] = &[FmuCrate {
-    package: "fmu-plant",
-    lib: "armplant",
-    model_identifier: "ArmPlant",
-    files_bin: "armplant-fmu-files",
-}];
+pub const FMUS: &[FmuCrate] = &[
+    FmuCrate {
+        package: "fmu-plant",
+        lib: "armplant",
+        model_identifier: "ArmPlant",
+        files_bin: "armplant-fmu-files",
+    },
+    FmuCrate {
+        package: "fmu-controller",
+        lib: "prccontroller",
+        model_identifier: "PrcController",
+        files_bin: "prccontroller-fmu-files",
+    },
+];
 
 /// The workspace root: `PRC_FMU_WORKSPACE`, else where this binary was built from.
 pub fn workspace_root() -> PathBuf {

@@ -351,6 +351,9 @@ pub struct ConstrainedMpc {
     /// Cm Am^i stacked, (Np·p) × n (output limits only).
     cfx: DMatrix<f64>,
     solver: DefaultSolver<f64>,
+    /// The QP data the solver was built from, to build an identical one on clone.
+    p_csc: CscMatrix<f64>,
+    a_csc: CscMatrix<f64>,
     // Buffers.
     u_unc: DVector<f64>,
     mu_buf: DVector<f64>,
@@ -360,6 +363,66 @@ pub struct ConstrainedMpc {
     lo: Vec<f64>,
     hi: Vec<f64>,
     ax: DVector<f64>,
+}
+
+/// The Clarabel problem for quadratic term `p` (upper triangle) and rows `a`, set up with
+/// the canonical q = 0, b = 1: Clarabel's cost scaling depends on q at set-up, so a fixed
+/// set-up makes every solver built from the same data identical, whatever was solved
+/// before (q and b are replaced before every solve).
+fn build_solver(
+    p: &CscMatrix<f64>,
+    a: &CscMatrix<f64>,
+) -> Result<DefaultSolver<f64>, ConstraintError> {
+    let q0 = vec![0.0; p.n];
+    let b0 = vec![1.0; a.m];
+    let solver = DefaultSolver::new(p, &q0, a, &b0, &[NonnegativeConeT(a.m)], settings())
+        .map_err(|e| ConstraintError::Setup(e.to_string()))?;
+    if !solver.is_data_update_allowed() {
+        return Err(ConstraintError::Setup(
+            "Clarabel does not allow data updates for this problem".into(),
+        ));
+    }
+    Ok(solver)
+}
+
+impl Clone for ConstrainedMpc {
+    /// A copy with a freshly built solver (Clarabel solvers cannot be cloned). Clarabel
+    /// starts every solve from its own initial point, so the copy solves the same
+    /// problems to the same bits (tested in `tests/controller.rs`).
+    fn clone(&self) -> Self {
+        Self {
+            mode: self.mode,
+            m: self.m,
+            p: self.p,
+            n: self.n,
+            np: self.np,
+            npar: self.npar,
+            amp_lo: self.amp_lo.clone(),
+            amp_hi: self.amp_hi.clone(),
+            du: self.du.clone(),
+            y_lo: self.y_lo.clone(),
+            y_hi: self.y_hi.clone(),
+            has_output_limits: self.has_output_limits,
+            rows: self.rows.clone(),
+            a: self.a.clone(),
+            full_gain: self.full_gain.clone(),
+            q_map: self.q_map.clone(),
+            mu_pred: self.mu_pred.clone(),
+            cfx: self.cfx.clone(),
+            solver: build_solver(&self.p_csc, &self.a_csc)
+                .expect("the same QP data built a solver before"),
+            p_csc: self.p_csc.clone(),
+            a_csc: self.a_csc.clone(),
+            u_unc: self.u_unc.clone(),
+            mu_buf: self.mu_buf.clone(),
+            yfree: self.yfree.clone(),
+            q_buf: self.q_buf.clone(),
+            b_buf: self.b_buf.clone(),
+            lo: self.lo.clone(),
+            hi: self.hi.clone(),
+            ax: self.ax.clone(),
+        }
+    }
 }
 
 impl std::fmt::Debug for ConstrainedMpc {
@@ -507,23 +570,9 @@ impl ConstrainedMpc {
             cd_ad = &cd_ad * &im.ad;
         }
 
-        let q0 = vec![0.0; nvar];
-        // Any finite b for the set-up: the pattern is what matters; b is updated per step.
-        let b0 = vec![1.0; rows.len()];
-        let solver = DefaultSolver::new(
-            &upper_csc(&p_mat),
-            &q0,
-            &dense_csc(&a),
-            &b0,
-            &[NonnegativeConeT(rows.len())],
-            settings(),
-        )
-        .map_err(|e| ConstraintError::Setup(e.to_string()))?;
-        if !solver.is_data_update_allowed() {
-            return Err(ConstraintError::Setup(
-                "Clarabel does not allow data updates for this problem".into(),
-            ));
-        }
+        let p_csc = upper_csc(&p_mat);
+        let a_csc = dense_csc(&a);
+        let solver = build_solver(&p_csc, &a_csc)?;
         let nrows = rows.len();
         Ok(Some(Self {
             mode,
@@ -545,6 +594,8 @@ impl ConstrainedMpc {
             mu_pred,
             cfx: mpc.cfx.clone(),
             solver,
+            p_csc,
+            a_csc,
             u_unc: DVector::zeros(npar),
             mu_buf: DVector::zeros(nc * m),
             yfree: DVector::zeros(np * p),

@@ -295,7 +295,7 @@ enum AdStructure {
 }
 
 /// The designed controller and its run-time state.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct Controller {
     config: ControllerConfig,
     n: usize,

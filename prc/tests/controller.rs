@@ -452,8 +452,12 @@ fn snapshot_restore_reproduces_the_run() {
             })
             .collect()
     };
+    let mut copy = c.clone();
     let first = run(&mut c);
     assert!(first.iter().any(|(_, s)| *s == QpStatus::Solved));
+    // A clone (fresh Clarabel solver inside) continues to the same bits as the original,
+    // whose solver has a history of solves behind it.
+    assert_eq!(run(&mut copy), first, "clone continues bit-identically");
     c.restore(&snap).unwrap();
     assert_eq!(c.state(), snap);
     let second = run(&mut c);

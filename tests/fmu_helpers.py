@@ -116,3 +116,29 @@ def run_plant(slave, inputs, h, n, outputs=("y1", "y2")):
         ts.append(slave.t)
         ys.append(slave.get(*outputs))
     return np.array(ts), np.array(ys)
+
+
+class LogRecorder:
+    """An fmpy logger callback that keeps the messages."""
+
+    def __init__(self):
+        self.messages = []
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE, fmi2CallbackFunctions, fmi2CallbackAllocateMemoryTYPE, \
+            fmi2CallbackFreeMemoryTYPE, fmi2StepFinishedTYPE
+
+        def log(env, name, status, category, message):
+            self.messages.append((status, category.decode(), message.decode()))
+
+        self._logger = fmi2CallbackLoggerTYPE(log)
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = self._logger
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(0)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(0)
+        self.callbacks.stepFinished = fmi2StepFinishedTYPE(0)
+        # fmpy's native proxy formats the printf-style message ("%s", msg) before Python
+        from fmpy.logging import addLoggerProxy
+        from ctypes import byref
+        addLoggerProxy(byref(self.callbacks))
+
+    def text(self):
+        return "\n".join(m for _, _, m in self.messages)

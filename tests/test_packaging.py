@@ -12,9 +12,6 @@ IDENTIFIERS = ["ArmPlant", "PrcController"]
 
 
 def packaged(identifier):
-    path = ROOT / "target" / "fmu" / f"{identifier}.fmu"
-    if not path.exists() and identifier != "ArmPlant":
-        pytest.skip(f"{identifier}.fmu is not built yet")
     return fmu_path(identifier)
 
 

@@ -13,11 +13,11 @@ cargo fmt --all -- --check
 step "cargo clippy (all targets, warnings are errors)"
 cargo clippy --workspace --all-targets --release -- -D warnings
 
+step "package the FMUs into target/fmu (the Rust FMI tests load these binaries)"
+cargo run --release -- package
+
 step "cargo test (release profile: the numerics run as shipped)"
 cargo test --workspace --release
-
-step "package the FMUs into target/fmu"
-cargo run --release -- package
 
 step "Python venv with the pinned test requirements (tests/.venv)"
 venv=tests/.venv

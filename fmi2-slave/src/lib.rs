@@ -20,6 +20,7 @@ pub mod fsm;
 pub mod guid;
 pub mod html;
 pub mod logger;
+pub mod markdown;
 pub mod resource;
 pub mod state_io;
 pub mod values;

@@ -11,7 +11,9 @@ use fmi2_slave::{
     StateError, StateReader, StateWriter, StepError, Unit, Values, Variability, Variable,
 };
 use prc::constraints::{Limits, QpStatus};
-use prc::controller::{Controller, ControllerConfig, ControllerState, form_from_code, weighting_from_code};
+use prc::controller::{
+    Controller, ControllerConfig, ControllerState, form_from_code, weighting_from_code,
+};
 use prc::discretize::DiscreteModel;
 use prc::model::TfModel;
 use prc::realization::ccf16;
@@ -105,8 +107,16 @@ pub const NO_LIMIT: f64 = 1e300;
 pub const DEFAULT_MODEL_FILE: &str = "arm.toml";
 const ARM_TOML: &[u8] = include_bytes!("../../models/arm.toml");
 
-const fn limit(name: &'static str, vr: u32, start: f64, unit: Option<&'static str>, what: &'static str) -> Variable {
-    let v = Variable::real(name, vr).parameter(Start::Real(start)).describe(what);
+const fn limit(
+    name: &'static str,
+    vr: u32,
+    start: f64,
+    unit: Option<&'static str>,
+    what: &'static str,
+) -> Variable {
+    let v = Variable::real(name, vr)
+        .parameter(Start::Real(start))
+        .describe(what);
     match unit {
         Some(u) => v.unit(u),
         None => v,
@@ -190,23 +200,85 @@ static VARIABLES: [Variable; 38] = [
     Variable::boolean("start_at_rest", START_AT_REST)
         .parameter(Start::Boolean(true))
         .describe("Start the observer at rest at the reference (z^(0) = [0; xi*], u(-1) = u*)"),
-    limit("u1_min", U1_MIN, -NO_LIMIT, None, "Lower limit of u1 (<= -1e300: none)"),
-    limit("u1_max", U1_MAX, NO_LIMIT, None, "Upper limit of u1 (>= 1e300: none)"),
-    limit("u2_min", U2_MIN, -NO_LIMIT, None, "Lower limit of u2 (<= -1e300: none)"),
-    limit("u2_max", U2_MAX, NO_LIMIT, None, "Upper limit of u2 (>= 1e300: none)"),
-    limit("du1_max", DU1_MAX, NO_LIMIT, None, "Rate limit |u1(k) - u1(k-1)| (>= 1e300: none)"),
-    limit("du2_max", DU2_MAX, NO_LIMIT, None, "Rate limit |u2(k) - u2(k-1)| (>= 1e300: none)"),
-    limit("y1_min", Y1_MIN, -NO_LIMIT, Some("deg"), "Lower limit of predicted y1 over Np (<= -1e300: none)"),
-    limit("y1_max", Y1_MAX, NO_LIMIT, Some("deg"), "Upper limit of predicted y1 over Np (>= 1e300: none)"),
-    limit("y2_min", Y2_MIN, -NO_LIMIT, Some("deg"), "Lower limit of predicted y2 over Np (<= -1e300: none)"),
-    limit("y2_max", Y2_MAX, NO_LIMIT, Some("deg"), "Upper limit of predicted y2 over Np (>= 1e300: none)"),
+    limit(
+        "u1_min",
+        U1_MIN,
+        -NO_LIMIT,
+        None,
+        "Lower limit of u1 (<= -1e300: none)",
+    ),
+    limit(
+        "u1_max",
+        U1_MAX,
+        NO_LIMIT,
+        None,
+        "Upper limit of u1 (>= 1e300: none)",
+    ),
+    limit(
+        "u2_min",
+        U2_MIN,
+        -NO_LIMIT,
+        None,
+        "Lower limit of u2 (<= -1e300: none)",
+    ),
+    limit(
+        "u2_max",
+        U2_MAX,
+        NO_LIMIT,
+        None,
+        "Upper limit of u2 (>= 1e300: none)",
+    ),
+    limit(
+        "du1_max",
+        DU1_MAX,
+        NO_LIMIT,
+        None,
+        "Rate limit |u1(k) - u1(k-1)| (>= 1e300: none)",
+    ),
+    limit(
+        "du2_max",
+        DU2_MAX,
+        NO_LIMIT,
+        None,
+        "Rate limit |u2(k) - u2(k-1)| (>= 1e300: none)",
+    ),
+    limit(
+        "y1_min",
+        Y1_MIN,
+        -NO_LIMIT,
+        Some("deg"),
+        "Lower limit of predicted y1 over Np (<= -1e300: none)",
+    ),
+    limit(
+        "y1_max",
+        Y1_MAX,
+        NO_LIMIT,
+        Some("deg"),
+        "Upper limit of predicted y1 over Np (>= 1e300: none)",
+    ),
+    limit(
+        "y2_min",
+        Y2_MIN,
+        -NO_LIMIT,
+        Some("deg"),
+        "Lower limit of predicted y2 over Np (<= -1e300: none)",
+    ),
+    limit(
+        "y2_max",
+        Y2_MAX,
+        NO_LIMIT,
+        Some("deg"),
+        "Upper limit of predicted y2 over Np (>= 1e300: none)",
+    ),
     Variable::boolean("constrain_all_moves", CONSTRAIN_ALL_MOVES)
         .parameter(Start::Boolean(false))
         .describe("Apply the amplitude limits to all Nc moves (with the predicted disturbance)"),
     Variable::integer("observer_weighting", OBSERVER_WEIGHTING)
         .parameter(Start::Integer(0))
         .range(0.0, 1.0)
-        .describe("0 Qob = I (paper), 1 harmonic weighting (robust mode, needs internal_model = 1)"),
+        .describe(
+            "0 Qob = I (paper), 1 harmonic weighting (robust mode, needs internal_model = 1)",
+        ),
     Variable::real("weight_exponent", WEIGHT_EXPONENT)
         .parameter(Start::Real(1.0))
         .describe("Exponent p of the harmonic weighting w_k = 1/k^p"),
@@ -227,9 +299,20 @@ static VARIABLES: [Variable; 38] = [
 static UNITS: [Unit; 2] = [
     Unit {
         name: "deg",
-        base: Some(BaseUnit { s: 0, rad: 1, factor: std::f64::consts::PI / 180.0 }),
+        base: Some(BaseUnit {
+            s: 0,
+            rad: 1,
+            factor: std::f64::consts::PI / 180.0,
+        }),
     },
-    Unit { name: "s", base: Some(BaseUnit { s: 1, rad: 0, factor: 1.0 }) },
+    Unit {
+        name: "s",
+        base: Some(BaseUnit {
+            s: 1,
+            rad: 0,
+            factor: 1.0,
+        }),
+    },
 ];
 
 static INFO: ModelInfo = ModelInfo {
@@ -238,7 +321,11 @@ static INFO: ModelInfo = ModelInfo {
     description: "Observer-based predictive repetitive controller: a disturbance observer with an internal model of the periodic reference, an MPC on the plant model, u = u~ - mu^, optional input/rate/output constraints solved as a QP",
     version: env!("CARGO_PKG_VERSION"),
     can_handle_variable_step: false,
-    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.05 },
+    default_experiment: DefaultExperiment {
+        start_time: 0.0,
+        stop_time: 60.0,
+        step_size: 0.05,
+    },
     units: &UNITS,
     variables: &VARIABLES,
     documentation_html: include_str!("documentation.html"),
@@ -283,7 +370,11 @@ pub struct PrcController {
 }
 
 fn lim(x: f64) -> f64 {
-    if x.abs() >= NO_LIMIT { x.signum() * f64::INFINITY } else { x }
+    if x.abs() >= NO_LIMIT {
+        x.signum() * f64::INFINITY
+    } else {
+        x
+    }
 }
 
 fn config_from(v: &Values) -> Result<ControllerConfig, String> {
@@ -291,7 +382,8 @@ fn config_from(v: &Values) -> Result<ControllerConfig, String> {
         usize::try_from(v.i(vr)).map_err(|_| format!("{name} = {} must be >= 0", v.i(vr)))
     };
     let form = form_from_code(v.i(INTERNAL_MODEL)).map_err(|e| e.to_string())?;
-    let weighting = weighting_from_code(v.i(OBSERVER_WEIGHTING), v.r(WEIGHT_EXPONENT)).map_err(|e| e.to_string())?;
+    let weighting = weighting_from_code(v.i(OBSERVER_WEIGHTING), v.r(WEIGHT_EXPONENT))
+        .map_err(|e| e.to_string())?;
     Ok(ControllerConfig {
         ts: v.r(TS),
         np: int(NP, "Np")?,
@@ -319,7 +411,8 @@ impl PrcController {
         match &*self.resources {
             Resources::Dir(dir) => {
                 let path = dir.join(file);
-                TfModel::from_file(&path).map_err(|e| format!("design model {}: {e}", path.display()))
+                TfModel::from_file(&path)
+                    .map_err(|e| format!("design model {}: {e}", path.display()))
             }
             Resources::None if file == DEFAULT_MODEL_FILE => Ok(TfModel::arm()),
             Resources::None => Err(format!(
@@ -349,8 +442,15 @@ impl PrcController {
             blocks.push((offset, b.ad.nrows()));
             offset += b.ad.nrows();
         }
-        let mut ctrl = Controller::design_with_blocks(key.config.clone(), &dm.am, &dm.bm, &dm.cm, Some(&blocks), &key.r0)
-            .map_err(|e| e.to_string())?;
+        let mut ctrl = Controller::design_with_blocks(
+            key.config.clone(),
+            &dm.am,
+            &dm.bm,
+            &dm.cm,
+            Some(&blocks),
+            &key.r0,
+        )
+        .map_err(|e| e.to_string())?;
         let output_limits = ctrl.constraints().is_some_and(|c| c.has_output_limits());
         let mut running = Running {
             key: key.clone(),
@@ -364,7 +464,8 @@ impl PrcController {
         if output_limits && source == ReferenceSource::Builtin {
             // u(0) with the true future reference r(1..Np) rather than r(0) held.
             running.fill_preview(0);
-            ctrl.recompute_move_with_preview(&running.preview).map_err(|e| e.to_string())?;
+            ctrl.recompute_move_with_preview(&running.preview)
+                .map_err(|e| e.to_string())?;
             running.ctrl = ctrl;
         }
         Ok(running)
@@ -379,7 +480,11 @@ impl Running {
 
     /// r(k+1), …, r(k+Np) into the preview buffer.
     fn fill_preview(&mut self, k: u64) {
-        let (ts, period, np) = (self.key.config.ts, self.key.config.period, self.key.config.np);
+        let (ts, period, np) = (
+            self.key.config.ts,
+            self.key.config.period,
+            self.key.config.np,
+        );
         for i in 0..np {
             let r = pick_and_place(k + 1 + i as u64, ts, period);
             self.preview[2 * i] = r[0];
@@ -408,7 +513,10 @@ impl Model for PrcController {
     }
 
     fn new(ctx: &InstantiateContext<'_>) -> Result<Self, String> {
-        Ok(PrcController { resources: Arc::new(ctx.resources.clone()), running: None })
+        Ok(PrcController {
+            resources: Arc::new(ctx.resources.clone()),
+            running: None,
+        })
     }
 
     fn initialize(&mut self, v: &mut Values, ctx: &Context<'_>) -> Result<(), String> {
@@ -424,8 +532,15 @@ impl Model for PrcController {
             }
             ReferenceSource::External => [v.r(R1_EXT), v.r(R2_EXT)],
         };
-        let key = DesignKey { config, model_file: v.s(MODEL_FILE).to_string(), r0 };
-        let reuse = self.running.as_ref().is_some_and(|r| r.key == key && r.source == source && r.ctrl.sample() == 0);
+        let key = DesignKey {
+            config,
+            model_file: v.s(MODEL_FILE).to_string(),
+            r0,
+        };
+        let reuse = self
+            .running
+            .as_ref()
+            .is_some_and(|r| r.key == key && r.source == source && r.ctrl.sample() == 0);
         if !reuse {
             let started = Instant::now();
             let running = self.design(&key, source)?;
@@ -453,9 +568,17 @@ impl Model for PrcController {
         Ok(())
     }
 
-    fn do_step(&mut self, v: &mut Values, ctx: &Context<'_>, t: f64, h: f64) -> Result<(), StepError> {
+    fn do_step(
+        &mut self,
+        v: &mut Values,
+        ctx: &Context<'_>,
+        t: f64,
+        h: f64,
+    ) -> Result<(), StepError> {
         let Some(run) = self.running.as_mut() else {
-            return Err(StepError::Failed("the controller was not initialized".into()));
+            return Err(StepError::Failed(
+                "the controller was not initialized".into(),
+            ));
         };
         let ts = run.key.config.ts;
         let ratio = h / ts;
@@ -519,7 +642,12 @@ impl Model for PrcController {
         w.f64(run.key.r0[1]);
     }
 
-    fn deserialize(&mut self, r: &mut StateReader<'_>, v: &Values, _ctx: &Context<'_>) -> Result<(), StateError> {
+    fn deserialize(
+        &mut self,
+        r: &mut StateReader<'_>,
+        v: &Values,
+        _ctx: &Context<'_>,
+    ) -> Result<(), StateError> {
         if !r.bool("initialized")? {
             self.running = None;
             return Ok(());
@@ -534,23 +662,41 @@ impl Model for PrcController {
             0 => QpStatus::Unconstrained,
             1 => QpStatus::Solved,
             2 => QpStatus::Fallback,
-            x => return Err(StateError(format!("FMU state is corrupted: qp_status = {x}"))),
+            x => {
+                return Err(StateError(format!(
+                    "FMU state is corrupted: qp_status = {x}"
+                )));
+            }
         };
         let ref_now = [r.f64("r1")?, r.f64("r2")?];
         let in_fallback = r.bool("fallback flag")?;
         let r0 = [r.f64("r0_1")?, r.f64("r0_2")?];
-        let source = if v.i(REFERENCE_SOURCE) == 0 { ReferenceSource::Builtin } else { ReferenceSource::External };
+        let source = if v.i(REFERENCE_SOURCE) == 0 {
+            ReferenceSource::Builtin
+        } else {
+            ReferenceSource::External
+        };
         let key = DesignKey {
-            config: config_from(v).map_err(|e| StateError(format!("FMU state does not fit: {e}")))?,
+            config: config_from(v)
+                .map_err(|e| StateError(format!("FMU state does not fit: {e}")))?,
             model_file: v.s(MODEL_FILE).to_string(),
             r0,
         };
         // Reuse the design when the saved parameters are the current ones, else redo it.
         let mut running = match &self.running {
             Some(run) if run.key == key && run.source == source => run.clone(),
-            _ => self.design(&key, source).map_err(|e| StateError(format!("FMU state does not fit: {e}")))?,
+            _ => self
+                .design(&key, source)
+                .map_err(|e| StateError(format!("FMU state does not fit: {e}")))?,
         };
-        let state = ControllerState { sample, z_hat, u, u_prev, mu, qp_status };
+        let state = ControllerState {
+            sample,
+            z_hat,
+            u,
+            u_prev,
+            mu,
+            qp_status,
+        };
         running
             .ctrl
             .restore(&state)
@@ -574,9 +720,19 @@ mod tests {
     }
 
     #[test]
+    fn readme_variable_table_is_generated_from_this_table() {
+        let readme = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md"));
+        let bless = std::env::var_os("PRC_FMU_BLESS").is_some();
+        fmi2_slave::markdown::check_readme(&INFO, readme, bless).unwrap();
+    }
+
+    #[test]
     fn model_description_matches_the_committed_copy() {
         let generated = fmi2_slave::xml::model_description(&INFO);
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../modelDescription/PrcController.xml");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/PrcController.xml"
+        );
         if std::env::var_os("PRC_FMU_BLESS").is_some() {
             std::fs::write(path, &generated).unwrap();
         }
@@ -589,6 +745,9 @@ mod tests {
 
     #[test]
     fn shipped_model_is_the_arm() {
-        assert_eq!(TfModel::from_toml_str(std::str::from_utf8(ARM_TOML).unwrap()).unwrap(), TfModel::arm());
+        assert_eq!(
+            TfModel::from_toml_str(std::str::from_utf8(ARM_TOML).unwrap()).unwrap(),
+            TfModel::arm()
+        );
     }
 }

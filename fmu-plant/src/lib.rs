@@ -334,6 +334,13 @@ mod tests {
     }
 
     #[test]
+    fn readme_variable_table_is_generated_from_this_table() {
+        let readme = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md"));
+        let bless = std::env::var_os("PRC_FMU_BLESS").is_some();
+        fmi2_slave::markdown::check_readme(&INFO, readme, bless).unwrap();
+    }
+
+    #[test]
     fn model_description_matches_the_committed_copy() {
         let generated = fmi2_slave::xml::model_description(&INFO);
         let path = concat!(

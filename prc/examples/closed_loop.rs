@@ -39,7 +39,10 @@ fn main() {
     let dm = DiscreteModel::new(&ss, cfg.ts).expect("ZOH");
     let r0 = pick_and_place(0, cfg.ts, cfg.period);
     let mut ctrl = Controller::design(cfg.clone(), &dm.am, &dm.bm, &dm.cm, &r0).expect("design");
-    let params = PlantParams { gain: vec![gain, gain], ..PlantParams::arm() };
+    let params = PlantParams {
+        gain: vec![gain, gain],
+        ..PlantParams::arm()
+    };
     let mut plant = Plant::new(&ss, &params, &[0.0, 0.0]).expect("plant");
     let steps = (periods * cfg.period / cfg.ts).round() as u64;
     println!("time,y1,y2,u1,u2,r1,r2");
@@ -47,7 +50,16 @@ fn main() {
         let y = plant.outputs().to_vec();
         let r = pick_and_place(k, cfg.ts, cfg.period);
         let u = ctrl.u().to_vec();
-        println!("{},{},{},{},{},{},{}", k as f64 * cfg.ts, y[0], y[1], u[0], u[1], r[0], r[1]);
+        println!(
+            "{},{},{},{},{},{},{}",
+            k as f64 * cfg.ts,
+            y[0],
+            y[1],
+            u[0],
+            u[1],
+            r[0],
+            r[1]
+        );
         if k == steps {
             break;
         }

@@ -23,7 +23,12 @@ pub fn arm(h: f64) -> TestPlant {
         blocks.push((off, b.ad.nrows()));
         off += b.ad.nrows();
     }
-    TestPlant { am: dm.am, bm: dm.bm, cm: dm.cm, blocks }
+    TestPlant {
+        am: dm.am,
+        bm: dm.bm,
+        cm: dm.cm,
+        blocks,
+    }
 }
 
 /// Deterministic xorshift64* in [−1, 1).

@@ -25,11 +25,25 @@ pub struct FmuCrate {
 }
 
 /// The FMUs this workspace builds.
-pub const FMUS: &[FmuCrate] = &[FmuCrate {
-    package: "fmu-plant",
-    lib: "armplant",
-    model_identifier: "ArmPlant",
-    files_bin: "armplant-fmu-files",
+pub const FMUS: &[FmuCrate] = &[
+    FmuCrate {
+        package: "fmu-plant",
+        lib: "armplant",
+        model_identifier: "ArmPlant",
+        files_bin: "armplant-fmu-files",
+    },
+    // >>> PrcController goes here (fmu-controller engineer adds it):
+    // FmuCrate { package: "fmu-controller", lib: "prccontroller", model_identifier: "PrcController", files_bin: "prccontroller-fmu-files" },
+    // <<<
+];
+
+/// Test-only FMUs (`cosim package --test-fixtures`): `FaultInjector`, which returns
+/// fmi2Error at a chosen time, for the master's error-path tests.
+pub const FIXTURES: &[FmuCrate] = &[FmuCrate {
+    package: "cosim-fault-fmu",
+    lib: "faultinjector",
+    model_identifier: "FaultInjector",
+    files_bin: "faultinjector-fmu-files",
 }];
 
 /// The workspace root: `PRC_FMU_WORKSPACE`, else where this binary was built from.
@@ -49,11 +63,16 @@ pub fn target_dir(root: &Path) -> PathBuf {
 
 /// Build the FMU crates (release) and package every FMU into `out_dir`.
 pub fn package_all(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
+    package(FMUS, root, out_dir)
+}
+
+/// Build the given FMU crates (release) and package them into `out_dir`.
+pub fn package(list: &[FmuCrate], root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(&cargo);
     cmd.current_dir(root)
         .args(["build", "--release", "--lib", "--bins"]);
-    for f in FMUS {
+    for f in list {
         cmd.args(["-p", f.package]);
     }
     let status = cmd
@@ -64,7 +83,7 @@ pub fn package_all(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
     }
     let release = target_dir(root).join("release");
     fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
-    let fmus = FMUS
+    let fmus = list
         .iter()
         .map(|f| package_one(f, &release, out_dir))
         .collect::<Result<Vec<_>>>()?;

@@ -695,10 +695,15 @@ impl<'s> Machine<'s> {
             self.comps[f.comp].broken = true;
         }
         let msg = logging::explain(&name).unwrap_or_else(|| "(the FMU logged no message)".into());
+        // FMUs often start their message with the function's name; say it once.
+        let func = if msg.starts_with(f.func) {
+            String::new()
+        } else {
+            format!("{}: ", f.func)
+        };
         anyhow::anyhow!(
-            "{name} returned {} {when}: {}: {msg}",
-            status_name(&f.err),
-            f.func
+            "{name} returned {} {when}: {func}{msg}",
+            status_name(&f.err)
         )
     }
 

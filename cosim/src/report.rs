@@ -24,7 +24,8 @@ pub struct TrackingError {
 /// The table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ErrorTable {
-    /// First time of the window.
+    /// Start of the window: the samples are those after it, t ∈ (from, to] (for a
+    /// run shorter than a period: from its first sample on).
     pub from: f64,
     /// Last time of the window.
     pub to: f64,
@@ -68,7 +69,12 @@ pub fn error_table(sys: &System, rec: &Recording, period: f64) -> Option<ErrorTa
         });
     }
     Some(ErrorTable {
-        from: rec.time[first],
+        // The window (stop − period, stop]: its open left end is the row before it.
+        from: if full {
+            rec.time[first - 1]
+        } else {
+            rec.time[0]
+        },
         to: *rec.time.last().unwrap(),
         full_period: full,
         unit: sys.node_unit(report.tracking[0].output).map(str::to_owned),

@@ -166,7 +166,8 @@ fn cmd_run(
         None => (
             system::DEFAULT_SYSTEM.to_owned(),
             "cosim/systems/arm_prc.toml (embedded default)".to_owned(),
-            package::target_dir(root).join("fmu"),
+            // Where `cosim package` writes them (SPEC §1: target/fmu/).
+            root.join("target").join("fmu"),
         ),
     };
     let src = Source {
@@ -199,6 +200,17 @@ fn cmd_run(
         },
     )?;
     let rec = &outcome.recording;
+    // The report period: resolved by the run, else 20 s (the paper's).
+    let period = match (&sys.report, outcome.period) {
+        (Some(_), Some(p)) => Some(p),
+        (Some(_), None) => {
+            if outcome.failure.is_none() {
+                log::warn!("the report period is not a positive number; using 20 s");
+            }
+            Some(20.0)
+        }
+        (None, _) => None,
+    };
     let out = out.unwrap_or_else(|| PathBuf::from("results").join(&sys.name));
     let out = match out.extension().and_then(|e| e.to_str()) {
         Some("csv" | "png") => out.with_extension(""),
@@ -224,11 +236,11 @@ fn cmd_run(
         && rec.time.len() >= 2
     {
         let png = out.with_extension("png");
-        plot::write_png(&sys, rec, outcome.period, all, &png)?;
+        plot::write_png(&sys, rec, period, all, &png)?;
         println!("wrote {}", png.display());
     }
     if outcome.failure.is_none()
-        && let Some(table) = report::error_table(&sys, rec, outcome.period.unwrap_or(20.0))
+        && let Some(table) = report::error_table(&sys, rec, period.unwrap_or(20.0))
     {
         print!("\n{}", table.render());
     }

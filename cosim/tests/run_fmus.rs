@@ -161,3 +161,48 @@ fn one_hour_of_the_plant_is_fast() {
     // on a loaded CI machine.
     assert!(total.as_secs_f64() < 2.0, "{total:?}");
 }
+
+#[test]
+fn the_error_table_and_the_plot() {
+    cosim::logging::init(0);
+    let d = with_signal(
+        "time,u1,u2,r1,r2\n0,0.1,-0.1,0.1,-0.1\n20,0.1,-0.1,0.1,-0.1\n20,-0.2,0.3,-0.2,0.3\n",
+    );
+    let toml = format!(
+        "stop = 60.0\nstep = 0.05\nconnections = [\"ref.u1 -> ArmPlant.u1\", \"ref.u2 -> ArmPlant.u2\"]\n\
+         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\nparameters = {{ y1_start = 0.0, y2_start = 0.0 }}\n\
+         [[signals]]\nname = \"ref\"\nfile = \"{}\"\n\
+         [report]\ntracking = [{{ output = \"ArmPlant.y1\", reference = \"ref.r1\", label = \"joint 1\" }}, {{ output = \"ArmPlant.y2\", reference = \"ref.r2\", label = \"joint 2\" }}]\n\
+         controls = [\"ref.u1\", \"ref.u2\"]\nperiod = \"ArmPlant.dead_time\"\n",
+        d.path().join("drive.csv").display()
+    );
+    let sys = load(&toml, &Overrides::default());
+    let out = master::run(&sys, &RunOptions::default()).unwrap();
+    assert!(out.failure.is_none());
+    // The period is read from the FMU after initialization: dead_time = 0 is no period.
+    assert_eq!(out.period, None);
+    let rec = &out.recording;
+    let t = cosim::report::error_table(&sys, rec, 20.0).unwrap();
+    assert_eq!((t.from, t.to, t.full_period), (40.0, 60.0, true));
+    assert_eq!(t.unit.as_deref(), Some("deg"));
+    for (j, row) in t.rows.iter().enumerate() {
+        let y = real(rec, &format!("ArmPlant.y{}", j + 1));
+        let r = real(rec, &format!("ref.r{}", j + 1));
+        let e: Vec<f64> = (801..1201).map(|k| y[k] - r[k]).collect();
+        let rms = (e.iter().map(|x| x * x).sum::<f64>() / 400.0).sqrt();
+        assert_eq!(row.rms, rms);
+        assert_eq!(row.max_abs, e.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    }
+    let text = t.render();
+    assert!(
+        text.starts_with("last period (40 s – 60 s)   RMS [deg]"),
+        "{text}"
+    );
+    assert!(
+        text.lines().nth(1).unwrap().starts_with("joint 1 "),
+        "{text}"
+    );
+    let png = d.path().join("plot.png");
+    cosim::plot::write_png(&sys, rec, Some(20.0), false, &png).unwrap();
+    assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
+}

@@ -1,7 +1,8 @@
 """A small, general FMI 2.0 co-simulation master on fmpy's FMU2Slave (Jacobi scheme).
 
-At every communication point t_k: read all outputs, record, set every connected input,
-then fmi2DoStep(t_k, h) on every component. Communication points are computed as
+At every communication point t_k: read all outputs, set every connected input, record
+(outputs at t_k, inputs as set at t_k), then fmi2DoStep(t_k, h) on every component. One
+exchange also happens in initialization mode, so FMUs initialize with connected inputs. Communication points are computed as
 t_k = start + k*h (no accumulation). This is the reference the Rust master is compared
 with, and the loop the controller tests run the two FMUs in.
 
@@ -87,19 +88,26 @@ def cosimulate(components, connections, step, stop, record, start=0.0, logger=No
             _set(c.slave, c.var(name), value)
         c.slave.setupExperiment(startTime=start, stopTime=stop)
         c.slave.enterInitializationMode()
+
+    def exchange():
+        values = [_get(sc.slave, sv) for (sc, sv), _ in links]
+        for value, (_, (dc, dv)) in zip(values, links):
+            _set(dc.slave, dv, value)
+
+    # initial values through the connections, so every FMU initializes with them
+    exchange()
     for c in components:
         c.slave.exitInitializationMode()
     out = {p: np.empty(n_steps + 1) for p in record}
     out["time"] = start + step * np.arange(n_steps + 1)
     try:
         for k in range(n_steps + 1):
+            exchange()
+            # outputs at t_k and inputs as set at t_k
             for path, (c, v) in zip(record, recs):
                 out[path][k] = _get(c.slave, v)
             if k == n_steps:
                 break
-            values = [_get(sc.slave, sv) for (sc, sv), _ in links]
-            for value, (_, (dc, dv)) in zip(values, links):
-                _set(dc.slave, dv, value)
             t = start + k * step
             for c in components:
                 c.slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)

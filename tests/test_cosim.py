@@ -4,9 +4,6 @@
 - ArmPlant + FaultInjector in a loop, against the fmpy reference master (fmpy_master.py);
 - the default arm + controller system, against fmpy_master.arm_loop (needs PrcController.fmu);
 - an FMU that returns fmi2Error mid-run; `cosim info`; a system-file error on the CLI.
-
-Tests that need PrcController.fmu are skipped with a reason while target/fmu/ has no
-controller (it is packaged by `cosim package` once package.rs lists it).
 """
 import subprocess
 import textwrap
@@ -19,11 +16,6 @@ from conftest import FMU_DIR, ROOT
 from fmpy_master import DEMO_RECORD, LOOP, Component, arm_loop, cosimulate
 
 COSIM = ROOT / "target" / "release" / "cosim"
-HAVE_CONTROLLER = (FMU_DIR / "PrcController.fmu").exists()
-needs_controller = pytest.mark.skipif(
-    not HAVE_CONTROLLER,
-    reason="target/fmu/PrcController.fmu is not packaged yet (package.rs::FMUS does not list fmu-controller)",
-)
 
 
 def run_cosim(*args, cwd=None, check=None):
@@ -158,7 +150,6 @@ def test_rust_and_fmpy_masters_agree_on_a_plant_loop(test_fmus, tmp_path):
     assert np.ptp(ours["ArmPlant.y1"]) > 0.1
 
 
-@needs_controller
 def test_default_system_matches_the_fmpy_master(plant_fmu, controller_fmu, tmp_path):
     run_cosim("run", "--out", tmp_path / "demo", check=0)
     ours = read_csv(tmp_path / "demo.csv")
@@ -169,7 +160,6 @@ def test_default_system_matches_the_fmpy_master(plant_fmu, controller_fmu, tmp_p
         assert_same(ours[name], ref[name], name)
 
 
-@needs_controller
 def test_cargo_run_demo_writes_results_and_prints_the_table():
     """`cosim` without arguments (what `cargo run --release` runs): package, run, write."""
     for f in ("demo.csv", "demo.png"):
@@ -230,7 +220,6 @@ def test_a_system_file_error_names_line_and_problem(tmp_path):
     assert "bad.toml:4:5: ArmPlant has no variable \"y3\" (outputs: y1, y2)" in p.stderr, p.stderr
 
 
-@needs_controller
 def test_a_step_the_controller_cannot_take(tmp_path):
     p = run_cosim("run", "--step", "0.03", "--stop-time", "1.2", check=2)
     assert "--step 0.03: PrcController cannot take the communication step 0.03 s" in p.stderr, p.stderr
@@ -246,7 +235,7 @@ def test_a_step_the_controller_cannot_take(tmp_path):
 
 # --- cosim info -----------------------------------------------------------------------
 
-@pytest.mark.parametrize("identifier", ["ArmPlant", pytest.param("PrcController", marks=needs_controller)])
+@pytest.mark.parametrize("identifier", ["ArmPlant", "PrcController"])
 def test_info_lists_every_variable(identifier):
     path = FMU_DIR / f"{identifier}.fmu"
     p = run_cosim("info", path, check=0)

@@ -18,18 +18,47 @@ pub enum DiscretizeError {
     BadInterval(f64),
 }
 
+/// 1-norm of h·[[A, B], [0, 0]] up to which `zoh` calls `expm` directly.
+pub const ZOH_DIRECT_NORM: f64 = 1.8446744073709552e19; // 2^64
+
 /// Exact ZOH of ẋ = A x + B u over h: `expm(h·[[A, B], [0, 0]]) = [[Φ, Γ], [0, I]]`.
 ///
 /// Returns (Φ, Γ). `a` must be square and `b` have as many rows as `a`.
+///
+/// Any finite h works: nalgebra's `exp` returns NaN once the 1-norm of its argument
+/// passes about 1e50 (a plant stepped with h = 1e100 s), so beyond
+/// [`ZOH_DIRECT_NORM`] the argument is scaled by 2⁻ᵏ (exact) and the exponential
+/// squared back k times, `expm(2X) = expm(X)²`. Below it the result is unchanged.
 pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = a.nrows();
     let m = b.ncols();
     assert_eq!(a.ncols(), n, "zoh: A must be square");
     assert_eq!(b.nrows(), n, "zoh: B must have as many rows as A");
+    // 1-norm of [[A, B], [0, 0]]; times h it is the norm of the expm argument.
+    let norm = (0..n + m)
+        .map(|j| {
+            let col = if j < n { a.column(j) } else { b.column(j - n) };
+            col.iter().map(|x| x.abs()).sum::<f64>()
+        })
+        .fold(0.0, f64::max);
+    let log2_norm = norm.log2() + h.log2();
+    let direct = ZOH_DIRECT_NORM.log2();
+    // k squarings of expm(2⁻ᵏ·h·[[A, B], [0, 0]]); k = 0 is the plain expm. 2⁻ᵏ is
+    // applied in two exact halves so that the factor never underflows and h·A never
+    // overflows, even for h = f64::MAX.
+    let (hs, k) = if log2_norm > direct {
+        let k = (log2_norm - direct).ceil() as i32;
+        (h * 2f64.powi(-(k / 2)) * 2f64.powi(-(k - k / 2)), k)
+    } else {
+        (h, 0)
+    };
     let mut big = DMatrix::zeros(n + m, n + m);
-    big.view_mut((0, 0), (n, n)).copy_from(&(a * h));
-    big.view_mut((0, n), (n, m)).copy_from(&(b * h));
-    let e = big.exp();
+    big.view_mut((0, 0), (n, n)).copy_from(&(a * hs));
+    big.view_mut((0, n), (n, m)).copy_from(&(b * hs));
+    let mut e = big.exp();
+    for _ in 0..k {
+        e = &e * &e;
+    }
     (
         e.view((0, 0), (n, n)).into_owned(),
         e.view((0, n), (n, m)).into_owned(),
@@ -171,6 +200,31 @@ mod tests {
             let e = (-h / tau).exp();
             assert!((phi[(0, 0)] - e).abs() <= 1e-15, "{} vs {e}", phi[(0, 0)]);
             assert!((gamma[(0, 0)] - (1.0 - e)).abs() <= 1e-15);
+        }
+    }
+
+    #[test]
+    fn huge_intervals_reach_the_steady_state_without_nan() {
+        // ẋ = −x/τ + u/τ: for h ≫ τ, Φ = 0 and Γ = 1 (the DC gain).
+        let a = DMatrix::from_element(1, 1, -1.0 / 0.3);
+        let b = DMatrix::from_element(1, 1, 1.0 / 0.3);
+        for h in [1e3, 1e19, 1e20, 1e60, 1e100, 1e200, 1e300, f64::MAX] {
+            let (phi, gamma) = zoh(&a, &b, h);
+            assert_eq!(phi[(0, 0)], 0.0, "h = {h:e}");
+            assert!(
+                (gamma[(0, 0)] - 1.0).abs() <= 1e-12,
+                "h = {h:e}: {}",
+                gamma[(0, 0)]
+            );
+        }
+        // Second order, lightly damped: Φ → 0, Γ → −A⁻¹B.
+        let a = DMatrix::from_row_slice(2, 2, &[-0.4, -16.0, 16.0, 0.0]);
+        let b = DMatrix::from_column_slice(2, 1, &[16.0, 0.0]);
+        let steady = -a.clone().lu().solve(&b).unwrap();
+        for h in [1e30, 1e100, 1e300] {
+            let (phi, gamma) = zoh(&a, &b, h);
+            assert!(phi.amax() <= 1e-300, "h = {h:e}: {phi}");
+            assert!((gamma - &steady).amax() <= 1e-9, "h = {h:e}");
         }
     }
 

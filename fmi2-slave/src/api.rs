@@ -25,6 +25,11 @@ fn type_tag<M: Model>(magic: u64) -> u64 {
 }
 
 /// One FMU instance.
+///
+/// `repr(C)` with the tag first: [`resolve`] reads the tag through a pointer that may be
+/// an instance of another model (a host mixing up libraries), so it must sit at the same
+/// offset in every `Instance<M>`.
+#[repr(C)]
 pub struct Instance<M: Model> {
     tag: u64,
     state: State,
@@ -44,7 +49,9 @@ pub struct Instance<M: Model> {
 }
 
 /// A saved FMU state (`fmi2FMUstate`): the instance's data, cloned, never memcpy'd.
+/// `repr(C)`, tag first, for the same reason as [`Instance`].
 #[derive(Clone)]
+#[repr(C)]
 struct Snapshot<M: Model> {
     tag: u64,
     state: State,
@@ -246,6 +253,16 @@ unsafe fn with_instance<M: Model>(
             fmi2Status::fmi2Error
         }
     }
+}
+
+/// The first Real output that is NaN or infinite, if any.
+fn non_finite_output<M: Model>(values: &Values) -> Option<(&'static Variable, f64)> {
+    M::info()
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output && v.ty == VarType::Real)
+        .map(|v| (v, values.r(v.vr)))
+        .find(|(_, x)| !x.is_finite())
 }
 
 fn fail(logger: &Logger, message: String) -> fmi2Status {
@@ -574,6 +591,16 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
             if let Err(e) = inst.model.initialize(&mut inst.values, &ctx) {
                 inst.state = State::Error;
                 return fail(&inst.logger, format!("{f}: {e}"));
+            }
+            if let Some((v, x)) = non_finite_output::<M>(&inst.values) {
+                inst.state = State::Error;
+                return fail(
+                    &inst.logger,
+                    format!(
+                        "{f}: the initial output '{}' is {x} (parameters or inputs out of a usable range); the instance is in state Error",
+                        v.name
+                    ),
+                );
             }
             inst.dirty = false;
             inst.state = State::StepComplete;
@@ -1235,10 +1262,24 @@ pub unsafe fn do_step<M: Model>(
                 stop_time: inst.stop_time,
             };
             match inst.model.do_step(&mut inst.values, &ctx, t, h) {
-                Ok(()) => {
-                    inst.time = t + h;
-                    fmi2Status::fmi2OK
-                }
+                Ok(()) => match non_finite_output::<M>(&inst.values) {
+                    // Never a silent garbage output (e.g. an overflow from huge inputs):
+                    // the model state is already advanced, so the step failed.
+                    Some((v, x)) => {
+                        inst.state = State::Error;
+                        fail(
+                            &inst.logger,
+                            format!(
+                                "{f}: the step from t = {t} by {h} produced output '{}' = {x}; the instance is in state Error (fmi2Reset or restore an FMU state)",
+                                v.name
+                            ),
+                        )
+                    }
+                    None => {
+                        inst.time = t + h;
+                        fmi2Status::fmi2OK
+                    }
+                },
                 Err(StepError::Rejected(e)) => fail(&inst.logger, format!("{f}: {e}")),
                 Err(StepError::Failed(e)) => {
                     inst.state = State::Error;

@@ -105,7 +105,9 @@ pub trait Model: Clone + Send + Sized + 'static {
 
     /// Advance from `t` to `t + h`, reading inputs from and writing outputs to `values`.
     /// The layer has checked `t` against the FMU time, `h > 0`, the stop time and that
-    /// all Real inputs are finite. Must not allocate on the normal path.
+    /// all Real inputs are finite. Must not allocate on the normal path. Afterwards the
+    /// layer checks that every Real output is finite: a NaN or infinite output fails the
+    /// step (`fmi2Error`, state `Error`), as after [`Model::initialize`].
     fn do_step(
         &mut self,
         values: &mut Values,

@@ -638,3 +638,27 @@ fn reset_equals_fresh_instance() {
         api::free_instance::<M>(fresh);
     }
 }
+
+#[test]
+fn a_non_finite_output_fails_the_step() {
+    let rec = Recorder::new();
+    let c = instantiate(&rec, false);
+    init(c);
+    assert_eq!(set_r(c, U, 1e308), OK);
+    assert_eq!(step(c, 0.0, 1.0), OK, "y = 1e308 is finite");
+    assert_eq!(step(c, 1.0, 1.0), ERR, "y = 2e308 overflows");
+    assert!(
+        rec.contains("fmi2DoStep: the step from t = 1 by 1 produced output 'y' = inf"),
+        "{}",
+        rec.dump()
+    );
+    assert_eq!(step(c, 1.0, 1.0), ERR);
+    assert!(rec.contains("the FMU is in state Error"));
+    // SAFETY: live instance.
+    unsafe {
+        assert_eq!(api::reset::<M>(c), OK);
+        init(c);
+        assert_eq!(step(c, 0.0, 0.1), OK);
+        api::free_instance::<M>(c);
+    }
+}

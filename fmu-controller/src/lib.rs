@@ -103,6 +103,9 @@ use vr::*;
 
 /// "No limit" (SPEC §5: defaults mean unconstrained; any |value| ≥ 1e300 or ±inf).
 pub const NO_LIMIT: f64 = 1e300;
+/// At most this many samples in one `fmi2DoStep` (h ≤ MAX_SAMPLES_PER_STEP·Ts): a step
+/// is computed sample by sample, so an absurd h (1e300 s) would otherwise never return.
+pub const MAX_SAMPLES_PER_STEP: f64 = 100_000.0;
 /// The design model shipped in `resources/` and used by default.
 pub const DEFAULT_MODEL_FILE: &str = "arm.toml";
 const ARM_TOML: &[u8] = include_bytes!("../../models/arm.toml");
@@ -412,7 +415,7 @@ impl PrcController {
             Resources::Dir(dir) => {
                 let path = dir.join(file);
                 TfModel::from_file(&path)
-                    .map_err(|e| format!("design model {}: {e}", path.display()))
+                    .map_err(|e| format!("model_file = '{file}' in {}: {e}", dir.display()))
             }
             Resources::None if file == DEFAULT_MODEL_FILE => Ok(TfModel::arm()),
             Resources::None => Err(format!(
@@ -586,6 +589,11 @@ impl Model for PrcController {
         if n < 1.0 || (ratio - n).abs() > 1e-9 * ratio {
             return Err(StepError::Rejected(format!(
                 "communicationStepSize = {h} is not a whole multiple of Ts = {ts}: the controller samples every Ts, so steps must be n*Ts (n >= 1)"
+            )));
+        }
+        if n > MAX_SAMPLES_PER_STEP {
+            return Err(StepError::Rejected(format!(
+                "communicationStepSize = {h} is {n:e} samples of Ts = {ts}; one fmi2DoStep computes at most {MAX_SAMPLES_PER_STEP:e} samples, split the step"
             )));
         }
         let y = [v.r(Y1), v.r(Y2)];

@@ -1,0 +1,777 @@
+//! Drive the packaged FMU binaries exactly as a host does.
+//!
+//! The suites of this crate (`tests/`) load `target/release/libarmplant.so` and
+//! `target/release/libprccontroller.so` through [`fmi2_testkit::Fmi2Library`] and read the
+//! GUID and the variable table from the committed `modelDescription/<id>.xml` (identical
+//! to the packaged one, checked by the FMU crates' tests), never from Rust constants: what
+//! is tested is the binary as a host sees it.
+//!
+//! [`Instance`] wraps one `fmi2Component` with its own [`Recorder`] (a real variadic C
+//! logger) and thin, status-returning wrappers of every call; [`closed_loop`] runs the
+//! plant and the controller together.
+
+use std::ffi::{CStr, CString, c_char};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::ptr;
+
+pub use fmi2_testkit::*;
+
+/// `fmi2OK`.
+pub const OK: fmi2Status = fmi2Status::fmi2OK;
+/// `fmi2Error`.
+pub const ERR: fmi2Status = fmi2Status::fmi2Error;
+
+/// One of the two FMUs of the workspace.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Which {
+    /// `ArmPlant` (`libarmplant.so`).
+    Plant,
+    /// `PrcController` (`libprccontroller.so`).
+    Controller,
+}
+
+impl Which {
+    /// Both FMUs.
+    pub const ALL: [Which; 2] = [Which::Plant, Which::Controller];
+
+    /// The modelIdentifier.
+    pub const fn id(self) -> &'static str {
+        match self {
+            Which::Plant => "ArmPlant",
+            Which::Controller => "PrcController",
+        }
+    }
+
+    /// The Rust library name (`lib<name>.so`).
+    pub const fn lib_name(self) -> &'static str {
+        match self {
+            Which::Plant => "armplant",
+            Which::Controller => "prccontroller",
+        }
+    }
+}
+
+/// The workspace root (this crate's parent directory).
+pub fn workspace_root() -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    std::fs::canonicalize(&root).unwrap_or(root)
+}
+
+/// Cargo's target directory (`CARGO_TARGET_DIR` or `<workspace>/target`).
+pub fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("target"))
+}
+
+/// `target/release/lib<name>.so`.
+pub fn so_path(w: Which) -> PathBuf {
+    target_dir()
+        .join("release")
+        .join(format!("lib{}.so", w.lib_name()))
+}
+
+/// `target/fmu/<id>.fmu`.
+pub fn fmu_path(w: Which) -> PathBuf {
+    target_dir().join("fmu").join(format!("{}.fmu", w.id()))
+}
+
+const HINT: &str = "build and package the FMUs first: `cargo run --release -- package` (tests/run.sh does this before `cargo test`)";
+
+/// Base type of a variable as declared in modelDescription.xml.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Ty {
+    /// `<Real>`.
+    Real,
+    /// `<Integer>`.
+    Integer,
+    /// `<Boolean>`.
+    Boolean,
+    /// `<String>`.
+    String,
+}
+
+/// One `<ScalarVariable>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Var {
+    /// `name`.
+    pub name: String,
+    /// `valueReference`.
+    pub vr: u32,
+    /// The type element.
+    pub ty: Ty,
+    /// `causality` (`local` when absent).
+    pub causality: String,
+    /// `variability` (`continuous` when absent).
+    pub variability: String,
+    /// `start` of the type element.
+    pub start: Option<String>,
+    /// `min` of the type element.
+    pub min: Option<f64>,
+    /// `max` of the type element.
+    pub max: Option<f64>,
+}
+
+impl Var {
+    /// The start value as a number (Real, Integer; Boolean as 0/1).
+    pub fn start_f64(&self) -> Option<f64> {
+        let s = self.start.as_deref()?;
+        match s {
+            "true" => Some(1.0),
+            "false" => Some(0.0),
+            _ => s.parse().ok(),
+        }
+    }
+}
+
+/// What the suites need from modelDescription.xml.
+#[derive(Clone, Debug)]
+pub struct ModelDescription {
+    /// `modelIdentifier` of `<CoSimulation>`.
+    pub model_identifier: String,
+    /// `guid`.
+    pub guid: String,
+    /// `<ModelVariables>` in order.
+    pub variables: Vec<Var>,
+}
+
+fn unescape(s: &str) -> String {
+    s.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&apos;", "'")
+        .replace("&amp;", "&")
+}
+
+/// The attributes of the element starting at `tag` (just after the element name).
+fn attributes(tag: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut rest = tag;
+    while let Some(eq) = rest.find("=\"") {
+        let key = rest[..eq]
+            .rsplit(|c: char| c.is_whitespace())
+            .next()
+            .unwrap_or("")
+            .to_string();
+        let after = &rest[eq + 2..];
+        let Some(end) = after.find('"') else { break };
+        out.push((key, unescape(&after[..end])));
+        rest = &after[end + 1..];
+    }
+    out
+}
+
+fn attr<'a>(attrs: &'a [(String, String)], key: &str) -> Option<&'a str> {
+    attrs
+        .iter()
+        .find(|(k, _)| k == key)
+        .map(|(_, v)| v.as_str())
+}
+
+impl ModelDescription {
+    /// Parse the subset of modelDescription.xml the suites use.
+    pub fn parse(xml: &str) -> Result<ModelDescription, String> {
+        let root_start = xml
+            .find("<fmiModelDescription")
+            .ok_or("no <fmiModelDescription>")?;
+        let root_end = xml[root_start..].find('>').ok_or("unterminated root")? + root_start;
+        let root = attributes(&xml[root_start..root_end]);
+        let guid = attr(&root, "guid").ok_or("no guid")?.to_string();
+        let cs_start = xml.find("<CoSimulation").ok_or("no <CoSimulation>")?;
+        let cs_end = xml[cs_start..]
+            .find('>')
+            .ok_or("unterminated CoSimulation")?
+            + cs_start;
+        let model_identifier = attr(&attributes(&xml[cs_start..cs_end]), "modelIdentifier")
+            .ok_or("no modelIdentifier")?
+            .to_string();
+        let mut variables = Vec::new();
+        let mut rest = xml;
+        while let Some(p) = rest.find("<ScalarVariable ") {
+            let block_end = rest[p..]
+                .find("</ScalarVariable>")
+                .ok_or("unterminated ScalarVariable")?
+                + p;
+            let block = &rest[p..block_end];
+            let head_end = block.find('>').ok_or("bad ScalarVariable")?;
+            let a = attributes(&block[..head_end]);
+            let body = &block[head_end + 1..];
+            let (ty, tpos) = [
+                (Ty::Real, "<Real"),
+                (Ty::Integer, "<Integer"),
+                (Ty::Boolean, "<Boolean"),
+                (Ty::String, "<String"),
+            ]
+            .into_iter()
+            .find_map(|(t, s)| body.find(s).map(|i| (t, i + s.len())))
+            .ok_or("ScalarVariable without a type element")?;
+            let tend = body[tpos..].find('>').ok_or("bad type element")? + tpos;
+            let ta = attributes(&body[tpos..tend]);
+            let name = attr(&a, "name").ok_or("variable without name")?.to_string();
+            let vr = attr(&a, "valueReference")
+                .ok_or("variable without valueReference")?
+                .parse()
+                .map_err(|e| format!("{name}: valueReference: {e}"))?;
+            variables.push(Var {
+                name,
+                vr,
+                ty,
+                causality: attr(&a, "causality").unwrap_or("local").to_string(),
+                variability: attr(&a, "variability").unwrap_or("continuous").to_string(),
+                start: attr(&ta, "start").map(str::to_string),
+                min: attr(&ta, "min").and_then(|s| s.parse().ok()),
+                max: attr(&ta, "max").and_then(|s| s.parse().ok()),
+            });
+            rest = &rest[block_end..];
+        }
+        Ok(ModelDescription {
+            model_identifier,
+            guid,
+            variables,
+        })
+    }
+
+    /// `modelDescription/<id>.xml` of the workspace.
+    pub fn load(w: Which) -> ModelDescription {
+        let path = workspace_root()
+            .join("modelDescription")
+            .join(format!("{}.xml", w.id()));
+        let xml = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+        let md = ModelDescription::parse(&xml)
+            .unwrap_or_else(|e| panic!("cannot parse {}: {e}", path.display()));
+        assert_eq!(md.model_identifier, w.id());
+        md
+    }
+
+    /// The variable called `name`.
+    pub fn var(&self, name: &str) -> &Var {
+        self.variables
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("{} has no variable '{name}'", self.model_identifier))
+    }
+
+    /// The value reference of `name`.
+    pub fn vr(&self, name: &str) -> u32 {
+        self.var(name).vr
+    }
+
+    /// Variables of a causality.
+    pub fn with_causality<'a>(&'a self, causality: &'a str) -> impl Iterator<Item = &'a Var> {
+        self.variables
+            .iter()
+            .filter(move |v| v.causality == causality)
+    }
+
+    /// One past the largest value reference.
+    pub fn vr_end(&self) -> u32 {
+        self.variables.iter().map(|v| v.vr + 1).max().unwrap_or(0)
+    }
+}
+
+/// A loaded FMU binary with its model description.
+pub struct Fmu {
+    /// Which FMU.
+    pub which: Which,
+    /// Every export.
+    pub lib: Fmi2Library,
+    /// The committed modelDescription.xml.
+    pub md: ModelDescription,
+    guid: CString,
+}
+
+impl Fmu {
+    /// Load the packaged binary; panics with a hint when it is missing.
+    pub fn load(w: Which) -> Fmu {
+        let path = so_path(w);
+        if !path.exists() {
+            panic!("{} is missing: {HINT}", path.display());
+        }
+        let lib = Fmi2Library::load(&path).unwrap_or_else(|e| panic!("{e} ({HINT})"));
+        let md = ModelDescription::load(w);
+        let guid = CString::new(md.guid.clone()).expect("GUID without NUL");
+        Fmu {
+            which: w,
+            lib,
+            md,
+            guid,
+        }
+    }
+
+    /// The GUID as a C string.
+    pub fn guid(&self) -> &CStr {
+        &self.guid
+    }
+
+    /// `fmi2Instantiate` (co-simulation, logging off) with a fresh recorder; `None` if it
+    /// returned NULL.
+    pub fn instantiate(&self, name: &str, resources: Option<&str>) -> Option<Instance<'_>> {
+        self.instantiate_with(name, resources, false)
+    }
+
+    /// As [`Fmu::instantiate`] with `loggingOn`.
+    pub fn instantiate_with(
+        &self,
+        name: &str,
+        resources: Option<&str>,
+        logging_on: bool,
+    ) -> Option<Instance<'_>> {
+        let rec = Recorder::new();
+        let cb = rec.callbacks();
+        let name_c = CString::new(name).expect("name without NUL");
+        let res_c = resources.map(|r| CString::new(r).expect("URI without NUL"));
+        // SAFETY: valid strings and callbacks for the duration of the call; the recorder
+        // outlives the instance (both live in the returned `Instance`, freed in Drop
+        // before the recorder).
+        let c = unsafe {
+            (self.lib.fmi2Instantiate)(
+                name_c.as_ptr(),
+                FMI2_CO_SIMULATION,
+                self.guid.as_ptr(),
+                res_c.as_ref().map_or(ptr::null(), |r| r.as_ptr()),
+                &cb,
+                FMI2_FALSE,
+                i32::from(logging_on),
+            )
+        };
+        (!c.is_null()).then_some(Instance {
+            fmu: self,
+            c,
+            rec,
+            freed: false,
+        })
+    }
+
+    /// Instantiate or panic with the log.
+    pub fn new_instance(&self, name: &str) -> Instance<'_> {
+        self.instantiate(name, None)
+            .unwrap_or_else(|| panic!("fmi2Instantiate of {} returned NULL", self.which.id()))
+    }
+}
+
+/// One live `fmi2Component` with its own logger. Freed on drop.
+pub struct Instance<'a> {
+    /// The FMU it belongs to.
+    pub fmu: &'a Fmu,
+    /// The component.
+    pub c: fmi2Component,
+    /// Everything it logged.
+    pub rec: Recorder,
+    freed: bool,
+}
+
+// SAFETY: FMI 2.0 lets an instance be used from any thread, one thread at a time; the
+// recorder is Send + Sync and the library handles are plain function pointers.
+unsafe impl Send for Instance<'_> {}
+
+/// A value of any FMI type, for the generic setters of the suites.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// Real.
+    Real(f64),
+    /// Integer.
+    Integer(i32),
+    /// Boolean.
+    Boolean(bool),
+    /// String.
+    String(String),
+}
+
+impl Instance<'_> {
+    /// The library.
+    pub fn lib(&self) -> &Fmi2Library {
+        &self.fmu.lib
+    }
+
+    /// Whether a logged message contains `needle`.
+    pub fn logged(&self, needle: &str) -> bool {
+        self.rec.contains(needle)
+    }
+
+    /// Whether one logged message contains every needle.
+    pub fn logged_all(&self, needles: &[&str]) -> bool {
+        self.rec
+            .records()
+            .iter()
+            .any(|r| needles.iter().all(|n| r.message.contains(n)))
+    }
+
+    /// The log, for assertion messages.
+    pub fn dump(&self) -> String {
+        self.rec.dump()
+    }
+
+    /// `fmi2SetupExperiment`.
+    pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
+        // SAFETY: live component.
+        unsafe {
+            (self.lib().fmi2SetupExperiment)(
+                self.c,
+                FMI2_FALSE,
+                0.0,
+                start,
+                i32::from(stop.is_some()),
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter(&self) -> fmi2Status {
+        // SAFETY: live component.
+        unsafe { (self.lib().fmi2EnterInitializationMode)(self.c) }
+    }
+
+    /// `fmi2ExitInitializationMode`.
+    pub fn exit(&self) -> fmi2Status {
+        // SAFETY: live component.
+        unsafe { (self.lib().fmi2ExitInitializationMode)(self.c) }
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&self) -> fmi2Status {
+        // SAFETY: live component.
+        unsafe { (self.lib().fmi2Terminate)(self.c) }
+    }
+
+    /// `fmi2Reset`.
+    pub fn reset(&self) -> fmi2Status {
+        // SAFETY: live component.
+        unsafe { (self.lib().fmi2Reset)(self.c) }
+    }
+
+    /// Setup, enter and exit initialization; `Err` names the failing call.
+    pub fn init(&self, start: f64, stop: Option<f64>) -> Result<(), String> {
+        for (name, s) in [
+            ("fmi2SetupExperiment", self.setup(start, stop)),
+            ("fmi2EnterInitializationMode", self.enter()),
+            ("fmi2ExitInitializationMode", self.exit()),
+        ] {
+            if s != OK {
+                return Err(format!("{name} returned {s:?}: {}", self.dump()));
+            }
+        }
+        Ok(())
+    }
+
+    /// `fmi2DoStep`.
+    pub fn step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: live component.
+        unsafe { (self.lib().fmi2DoStep)(self.c, t, h, FMI2_TRUE) }
+    }
+
+    /// `fmi2SetReal`.
+    pub fn set_real(&self, vr: &[u32], x: &[f64]) -> fmi2Status {
+        assert_eq!(vr.len(), x.len());
+        // SAFETY: arrays of vr.len() elements.
+        unsafe { (self.lib().fmi2SetReal)(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+    }
+
+    /// `fmi2SetInteger`.
+    pub fn set_integer(&self, vr: &[u32], x: &[i32]) -> fmi2Status {
+        assert_eq!(vr.len(), x.len());
+        // SAFETY: arrays of vr.len() elements.
+        unsafe { (self.lib().fmi2SetInteger)(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+    }
+
+    /// `fmi2SetBoolean`.
+    pub fn set_boolean(&self, vr: &[u32], x: &[bool]) -> fmi2Status {
+        assert_eq!(vr.len(), x.len());
+        let b: Vec<fmi2Boolean> = x.iter().map(|&b| i32::from(b)).collect();
+        // SAFETY: arrays of vr.len() elements.
+        unsafe { (self.lib().fmi2SetBoolean)(self.c, vr.as_ptr(), vr.len(), b.as_ptr()) }
+    }
+
+    /// `fmi2SetString`.
+    pub fn set_string(&self, vr: &[u32], x: &[&str]) -> fmi2Status {
+        assert_eq!(vr.len(), x.len());
+        let owned: Vec<CString> = x.iter().map(|s| CString::new(*s).unwrap()).collect();
+        let ptrs: Vec<fmi2String> = owned.iter().map(|s| s.as_ptr()).collect();
+        // SAFETY: arrays of vr.len() elements; the strings outlive the call.
+        unsafe { (self.lib().fmi2SetString)(self.c, vr.as_ptr(), vr.len(), ptrs.as_ptr()) }
+    }
+
+    /// Set one variable by name with the setter of its type.
+    pub fn set(&self, name: &str, value: Value) -> fmi2Status {
+        let vr = [self.fmu.md.vr(name)];
+        match value {
+            Value::Real(x) => self.set_real(&vr, &[x]),
+            Value::Integer(x) => self.set_integer(&vr, &[x]),
+            Value::Boolean(x) => self.set_boolean(&vr, &[x]),
+            Value::String(x) => self.set_string(&vr, &[&x]),
+        }
+    }
+
+    /// Set a Real by name, panicking with the log if refused.
+    pub fn set_r(&self, name: &str, x: f64) {
+        let s = self.set(name, Value::Real(x));
+        assert_eq!(s, OK, "setting {name} = {x}: {}", self.dump());
+    }
+
+    /// `fmi2GetReal`.
+    pub fn get_real(&self, vr: &[u32]) -> (fmi2Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; vr.len()];
+        // SAFETY: arrays of vr.len() elements.
+        let s =
+            unsafe { (self.lib().fmi2GetReal)(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    /// `fmi2GetInteger`.
+    pub fn get_integer(&self, vr: &[u32]) -> (fmi2Status, Vec<i32>) {
+        let mut out = vec![i32::MIN; vr.len()];
+        // SAFETY: arrays of vr.len() elements.
+        let s =
+            unsafe { (self.lib().fmi2GetInteger)(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    /// `fmi2GetBoolean`.
+    pub fn get_boolean(&self, vr: &[u32]) -> (fmi2Status, Vec<bool>) {
+        let mut out = vec![-1; vr.len()];
+        // SAFETY: arrays of vr.len() elements.
+        let s =
+            unsafe { (self.lib().fmi2GetBoolean)(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) };
+        (s, out.into_iter().map(|b| b != 0).collect())
+    }
+
+    /// `fmi2GetString` (copied out at once: the pointers live until the next call).
+    pub fn get_string(&self, vr: &[u32]) -> (fmi2Status, Vec<String>) {
+        let mut out: Vec<fmi2String> = vec![ptr::null(); vr.len()];
+        // SAFETY: arrays of vr.len() elements.
+        let s =
+            unsafe { (self.lib().fmi2GetString)(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) };
+        let strings = out
+            .iter()
+            .map(|&p| {
+                if p.is_null() {
+                    String::from("<NULL>")
+                } else {
+                    // SAFETY: non-null pointers returned by the FMU are valid C strings
+                    // until the next fmi2GetString on this instance.
+                    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+                }
+            })
+            .collect();
+        (s, strings)
+    }
+
+    /// One Real by name, panicking with the log on a non-OK status.
+    pub fn get_r(&self, name: &str) -> f64 {
+        let (s, v) = self.get_real(&[self.fmu.md.vr(name)]);
+        assert_eq!(s, OK, "fmi2GetReal({name}): {}", self.dump());
+        v[0]
+    }
+
+    /// `fmi2GetFMUstate` into `state` (NULL: a new state; else overwritten).
+    pub fn get_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: live component, writable pointer.
+        unsafe { (self.lib().fmi2GetFMUstate)(self.c, state) }
+    }
+
+    /// A new FMU state, panicking on failure.
+    pub fn new_state(&self) -> fmi2FMUstate {
+        let mut s = ptr::null_mut();
+        assert_eq!(self.get_state(&mut s), OK, "{}", self.dump());
+        s
+    }
+
+    /// `fmi2SetFMUstate`.
+    pub fn set_state(&self, state: fmi2FMUstate) -> fmi2Status {
+        // SAFETY: live component; the state is one of this library or NULL.
+        unsafe { (self.lib().fmi2SetFMUstate)(self.c, state) }
+    }
+
+    /// `fmi2FreeFMUstate`.
+    pub fn free_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: live component, writable pointer.
+        unsafe { (self.lib().fmi2FreeFMUstate)(self.c, state) }
+    }
+
+    /// `fmi2SerializedFMUstateSize` + `fmi2SerializeFMUstate`.
+    pub fn serialize(&self, state: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
+        let mut size = 0usize;
+        // SAFETY: live component, writable size.
+        let s = unsafe { (self.lib().fmi2SerializedFMUstateSize)(self.c, state, &mut size) };
+        if s != OK {
+            return Err(s);
+        }
+        let mut buf = vec![0u8; size];
+        // SAFETY: buffer of `size` bytes.
+        let s = unsafe {
+            (self.lib().fmi2SerializeFMUstate)(self.c, state, buf.as_mut_ptr().cast(), size)
+        };
+        if s != OK {
+            return Err(s);
+        }
+        Ok(buf)
+    }
+
+    /// `fmi2DeSerializeFMUstate`.
+    pub fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
+        let mut state = ptr::null_mut();
+        // SAFETY: `bytes` readable for its length, `state` writable.
+        let s = unsafe {
+            (self.lib().fmi2DeSerializeFMUstate)(
+                self.c,
+                bytes.as_ptr().cast::<c_char>(),
+                bytes.len(),
+                &mut state,
+            )
+        };
+        (s, state)
+    }
+
+    /// `fmi2FreeInstance` now.
+    pub fn free(mut self) {
+        self.free_now();
+    }
+
+    fn free_now(&mut self) {
+        if !self.freed {
+            self.freed = true;
+            // SAFETY: live component, freed exactly once.
+            unsafe { (self.fmu.lib.fmi2FreeInstance)(self.c) };
+        }
+    }
+}
+
+impl Drop for Instance<'_> {
+    fn drop(&mut self) {
+        self.free_now();
+    }
+}
+
+/// Bits of a float sequence, for bit-for-bit comparisons (NaN-safe).
+pub fn bits(xs: &[f64]) -> Vec<u64> {
+    xs.iter().map(|x| x.to_bits()).collect()
+}
+
+/// Signals of one closed-loop sample: plant y1, y2 and controller u1, u2, mu1, mu2.
+pub const LOOP_SIGNALS: usize = 6;
+
+/// Run the plant and the controller in a Jacobi loop for `n` steps of `h` from `t0`
+/// (both already initialized and at `t0`); returns [`LOOP_SIGNALS`] values per step.
+pub fn closed_loop(
+    plant: &Instance<'_>,
+    ctrl: &Instance<'_>,
+    t0: f64,
+    n: usize,
+    h: f64,
+) -> Result<Vec<f64>, String> {
+    let pm = &plant.fmu.md;
+    let cm = &ctrl.fmu.md;
+    let py = [pm.vr("y1"), pm.vr("y2")];
+    let pu = [pm.vr("u1"), pm.vr("u2")];
+    let cy = [cm.vr("y1"), cm.vr("y2")];
+    let cout = [cm.vr("u1"), cm.vr("u2"), cm.vr("mu1"), cm.vr("mu2")];
+    let mut out = Vec::with_capacity(n * LOOP_SIGNALS);
+    for k in 0..n {
+        let t = t0 + k as f64 * h;
+        let (s1, y) = plant.get_real(&py);
+        let (s2, u) = ctrl.get_real(&cout);
+        if s1 != OK || s2 != OK {
+            return Err(format!(
+                "get at step {k}: {s1:?} {s2:?}\n{}\n{}",
+                plant.dump(),
+                ctrl.dump()
+            ));
+        }
+        out.extend_from_slice(&y);
+        out.extend_from_slice(&u);
+        let s1 = ctrl.set_real(&cy, &y);
+        let s2 = plant.set_real(&pu, &u[..2]);
+        if s1 != OK || s2 != OK {
+            return Err(format!("set at step {k}: {s1:?} {s2:?}"));
+        }
+        let s1 = plant.step(t, h);
+        let s2 = ctrl.step(t, h);
+        if s1 != OK || s2 != OK {
+            return Err(format!(
+                "step {k} at t = {t}: plant {s1:?}, controller {s2:?}\n{}\n{}",
+                plant.dump(),
+                ctrl.dump()
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// `file://` URI of a local directory (percent-encoded).
+pub fn file_uri(dir: &Path) -> String {
+    let mut s = String::from("file://");
+    for b in dir.to_string_lossy().bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
+            s.push(b as char);
+        } else {
+            let _ = write!(s, "%{b:02X}");
+        }
+    }
+    s
+}
+
+/// An FMU archive unpacked into a temporary directory (removed on drop).
+pub struct Unpacked {
+    /// The directory holding `modelDescription.xml`, `binaries/`, `resources/`.
+    pub dir: PathBuf,
+}
+
+impl Unpacked {
+    /// Unpack `target/fmu/<id>.fmu`.
+    pub fn new(w: Which) -> Unpacked {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let path = fmu_path(w);
+        let file = std::fs::File::open(&path)
+            .unwrap_or_else(|e| panic!("cannot open {}: {e} ({HINT})", path.display()));
+        let dir = std::env::temp_dir().join(format!(
+            "prc-fmu-conformance {}-{}-{}",
+            w.id(),
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        ));
+        let mut zip = zip::ZipArchive::new(file)
+            .unwrap_or_else(|e| panic!("{} is not a zip archive: {e}", path.display()));
+        zip.extract(&dir)
+            .unwrap_or_else(|e| panic!("cannot unpack {}: {e}", path.display()));
+        Unpacked { dir }
+    }
+
+    /// The `file://` URI of its `resources/` directory.
+    pub fn resources_uri(&self) -> String {
+        file_uri(&self.dir.join("resources"))
+    }
+}
+
+impl Drop for Unpacked {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// A small deterministic generator (SplitMix64) for test data.
+#[derive(Clone, Debug)]
+pub struct SplitMix(pub u64);
+
+impl SplitMix {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `0..n`.
+    pub fn below(&mut self, n: u64) -> u64 {
+        self.next_u64() % n.max(1)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

@@ -88,11 +88,11 @@
     </ScalarVariable>
     <!-- index 13 -->
     <ScalarVariable name="Np" valueReference="12" description="Prediction horizon (&gt;= Nc)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="20" min="1" max="10000"/>
+      <Integer start="20" min="1" max="2000"/>
     </ScalarVariable>
     <!-- index 14 -->
     <ScalarVariable name="Nc" valueReference="13" description="Control horizon (number of future moves, 1..Np)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="6" min="1" max="10000"/>
+      <Integer start="6" min="1" max="100"/>
     </ScalarVariable>
     <!-- index 15 -->
     <ScalarVariable name="rc" valueReference="14" description="MPC input weight, R = rc*I (&gt; 0)" causality="parameter" variability="fixed" initial="exact">
@@ -108,7 +108,7 @@
     </ScalarVariable>
     <!-- index 18 -->
     <ScalarVariable name="harmonics" valueReference="17" description="Number K of harmonics in the internal model D (2*K+1 &lt; period/Ts)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="2" min="1" max="100000"/>
+      <Integer start="2" min="1" max="100"/>
     </ScalarVariable>
     <!-- index 19 -->
     <ScalarVariable name="internal_model" valueReference="18" description="Internal-model realization: 0 companion (paper eq. 5), 1 modal" causality="parameter" variability="fixed" initial="exact">

@@ -103,6 +103,16 @@ use vr::*;
 
 /// "No limit" (SPEC §5: defaults mean unconstrained; any |value| ≥ 1e300 or ±inf).
 pub const NO_LIMIT: f64 = 1e300;
+/// Largest Np, Nc and harmonics K: the design's memory and time grow with Np·Nc and with
+/// (2K+1)³. At Np = 2000, Nc = 100 it takes 0.8 s and 360 MB, at K = 100 (modal) about
+/// 2 s, while Np = Nc = 2000 took 27 s and 6 GB, K = 200 18 s, and the former bounds
+/// (10000, 100000) would exhaust the host's memory or never finish. A value beyond is
+/// refused by fmi2SetInteger, naming the range.
+pub const MAX_NP: f64 = 2000.0;
+/// See [`MAX_NP`].
+pub const MAX_NC: f64 = 100.0;
+/// See [`MAX_NP`].
+pub const MAX_HARMONICS: f64 = 100.0;
 /// At most this many samples in one `fmi2DoStep` (h ≤ MAX_SAMPLES_PER_STEP·Ts): a step
 /// is computed sample by sample, so an absurd h (1e300 s) would otherwise never return.
 pub const MAX_SAMPLES_PER_STEP: f64 = 100_000.0;
@@ -172,11 +182,11 @@ static VARIABLES: [Variable; 38] = [
         .describe("Sampling interval (> 0)"),
     Variable::integer("Np", NP)
         .parameter(Start::Integer(20))
-        .range(1.0, 10000.0)
+        .range(1.0, MAX_NP)
         .describe("Prediction horizon (>= Nc)"),
     Variable::integer("Nc", NC)
         .parameter(Start::Integer(6))
-        .range(1.0, 10000.0)
+        .range(1.0, MAX_NC)
         .describe("Control horizon (number of future moves, 1..Np)"),
     Variable::real("rc", RC)
         .parameter(Start::Real(0.1))
@@ -190,7 +200,7 @@ static VARIABLES: [Variable; 38] = [
         .describe("Period of the reference/disturbance; period/Ts must be a whole number"),
     Variable::integer("harmonics", HARMONICS)
         .parameter(Start::Integer(2))
-        .range(1.0, 100000.0)
+        .range(1.0, MAX_HARMONICS)
         .describe("Number K of harmonics in the internal model D (2*K+1 < period/Ts)"),
     Variable::integer("internal_model", INTERNAL_MODEL)
         .parameter(Start::Integer(0))

@@ -99,7 +99,7 @@ def test_amplitude_limits_hold_and_loop_stays_bounded(plant_fmu, controller_fmu,
     ({"Np": 4, "Nc": 6}, "Nc"),
     ({"rob": 0.0}, "rob"),
     ({"observer_weighting": 1}, "observer_weighting"),
-    ({"harmonics": 200}, "harmonics"),
+    ({"period": 4.0, "harmonics": 50}, "harmonics"),
     ({"model_file": "missing.toml"}, "missing.toml"),
 ])
 def test_bad_parameters_are_rejected_at_initialization(controller_fmu, params, needle):

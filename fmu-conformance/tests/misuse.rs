@@ -457,6 +457,28 @@ fn cases() -> Vec<Case> {
             }),
         );
 
+        add(
+            format!(
+                "{id}: the packaged modelDescription.xml is the committed copy the suite reads"
+            ),
+            Box::new(move |_| {
+                let unpacked = Unpacked::new(w);
+                let packaged = std::fs::read_to_string(unpacked.dir.join("modelDescription.xml"))
+                    .map_err(|e| e.to_string())?;
+                let committed = std::fs::read_to_string(
+                    workspace_root()
+                        .join("modelDescription")
+                        .join(format!("{id}.xml")),
+                )
+                .map_err(|e| e.to_string())?;
+                ensure!(
+                    packaged == committed,
+                    "stale package: run `cargo run --release -- package`"
+                );
+                Ok(())
+            }),
+        );
+
         // ---- NULL component -------------------------------------------------------
         for f in FUNCTIONS {
             add(
@@ -1109,6 +1131,30 @@ fn cases() -> Vec<Case> {
                         ensure!(inst.set_real(&[vr], &[f64::NAN]) == ERR, "accepted");
                         ensure!(
                             inst.logged(&format!("{name} must be a number, got NaN")),
+                            "{}",
+                            inst.dump()
+                        );
+                        Ok(())
+                    }),
+                );
+            }
+            if let (Some(max), "parameter") = (v.max, v.causality.as_str()) {
+                let name = v.name.clone();
+                let (vr, ty) = (v.vr, v.ty);
+                add(
+                    format!("{id}: parameter '{name}' above its max is fmi2Error"),
+                    Box::new(move |ctx| {
+                        let inst = drive(ctx.fmu(w), St::Instantiated)?;
+                        let st = match ty {
+                            Ty::Real => inst.set_real(&[vr], &[max + 1.0]),
+                            _ => inst.set_integer(&[vr], &[max as i32 + 1]),
+                        };
+                        ensure!(st == ERR, "accepted");
+                        ensure!(
+                            inst.logged(&format!(
+                                "{name} = {} is out of its allowed range",
+                                max + 1.0
+                            )),
                             "{}",
                             inst.dump()
                         );

@@ -94,6 +94,15 @@ impl<M: Model> Instance<M> {
                     .error(&format!("{fname}: initialization failed: {e}"));
                 return fmi2Status::fmi2Error;
             }
+            // The same check as at fmi2ExitInitializationMode; the model stays stale
+            // (dirty), so nothing of this attempt is kept or serialized.
+            if let Some((v, x)) = non_finite_output::<M>(&self.values) {
+                self.logger.error(&format!(
+                    "{fname}: initialization failed: the initial output '{}' is {x} (parameters or inputs out of a usable range)",
+                    v.name
+                ));
+                return fmi2Status::fmi2Error;
+            }
             self.dirty = false;
         }
         fmi2Status::fmi2OK
@@ -123,6 +132,21 @@ impl<M: Model> Instance<M> {
     }
 }
 
+/// Whether the model's own state in a snapshot can ever be observed. Before
+/// initialization with parameters changed since the last `Model::initialize` (always so
+/// in Instantiated) the next read or `fmi2ExitInitializationMode` initializes again, and
+/// in Error only values are read: in both cases the model state is dead, and it may not
+/// even fit the saved parameters (a parameter set to a bad value after a lazy
+/// initialization), so it is not serialized and a fresh model is used on restore.
+/// In-memory FMU states keep it, which is indistinguishable through the API.
+fn model_is_live(state: State, dirty: bool) -> bool {
+    match state {
+        State::Instantiated | State::InitializationMode => !dirty,
+        State::Error => false,
+        _ => true,
+    }
+}
+
 fn serialize_snapshot<M: Model>(s: &Snapshot<M>, guid: &str) -> Vec<u8> {
     let info = M::info();
     let mut w = StateWriter::new();
@@ -133,9 +157,13 @@ fn serialize_snapshot<M: Model>(s: &Snapshot<M>, guid: &str) -> Vec<u8> {
     w.f64(s.stop_time.unwrap_or(0.0));
     w.bool(s.dirty);
     s.values.serialize(info, &mut w);
-    let mut m = StateWriter::new();
-    s.model.serialize(&mut m);
-    w.bytes(&m.into_inner());
+    let live = model_is_live(s.state, s.dirty);
+    w.bool(live);
+    if live {
+        let mut m = StateWriter::new();
+        s.model.serialize(&mut m);
+        w.bytes(&m.into_inner());
+    }
     state_io::seal(
         info.model_identifier,
         guid,
@@ -163,17 +191,31 @@ fn deserialize_snapshot<M: Model>(inst: &Instance<M>, data: &[u8]) -> Result<Sna
     }
     let mut values = Values::from_start(info);
     values.deserialize(info, &mut r).map_err(|e| e.0)?;
-    let model_bytes = r.bytes("model state").map_err(|e| e.0)?;
-    r.finish("the model state").map_err(|e| e.0)?;
-    let mut model = inst.model.clone();
-    let ctx = Context {
-        logger: &inst.logger,
-        start_time,
-        stop_time: has_stop.then_some(stop),
+    let live = r.bool("model flag").map_err(|e| e.0)?;
+    if live != model_is_live(state, dirty) {
+        return Err("FMU state is corrupted: model flag does not match the FMI state".into());
+    }
+    let model = if live {
+        let model_bytes = r.bytes("model state").map_err(|e| e.0)?;
+        r.finish("the model state").map_err(|e| e.0)?;
+        let mut model = inst.model.clone();
+        let ctx = Context {
+            logger: &inst.logger,
+            start_time,
+            stop_time: has_stop.then_some(stop),
+        };
+        let mut mr = StateReader::new(model_bytes);
+        model.deserialize(&mut mr, &values, &ctx).map_err(|e| e.0)?;
+        mr.finish("the model state").map_err(|e| e.0)?;
+        model
+    } else {
+        r.finish("the variable values").map_err(|e| e.0)?;
+        M::new(&InstantiateContext {
+            instance_name: &inst.instance_name,
+            resources: &inst.resources,
+            logger: &inst.logger,
+        })?
     };
-    let mut mr = StateReader::new(model_bytes);
-    model.deserialize(&mut mr, &values, &ctx).map_err(|e| e.0)?;
-    mr.finish("the model state").map_err(|e| e.0)?;
     Ok(Snapshot {
         tag: type_tag::<M>(SNAPSHOT_MAGIC),
         state,

@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! magic      8 bytes  "PRCFMU2\0"
-//! layout     u32      LAYER_LAYOUT_VERSION (this layer's envelope)
+//! layout     u32      LAYER_LAYOUT_VERSION (this envelope and the layer's part of the
+//!                     payload: FMI state, times, values, model flag)
 //! model id   str      modelIdentifier
 //! guid       str      the model's GUID (variable table)
 //! version    u32      the model's STATE_VERSION (its payload layout)
@@ -17,8 +18,10 @@
 use std::fmt;
 
 const MAGIC: &[u8; 8] = b"PRCFMU2\0";
-/// Version of the envelope above; bump when it changes.
-pub const LAYER_LAYOUT_VERSION: u32 = 1;
+/// Version of the envelope above and of the layer's part of the payload; bump when
+/// either changes. 2: a flag says whether the model payload follows (see
+/// `api::model_is_live`).
+pub const LAYER_LAYOUT_VERSION: u32 = 2;
 
 /// Why bytes could not be read back as an FMU state.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -116,9 +116,15 @@ impl Model for Integrator {
     fn deserialize(
         &mut self,
         r: &mut StateReader<'_>,
-        _v: &Values,
+        v: &Values,
         _c: &Context<'_>,
     ) -> Result<(), StateError> {
+        // Like the real models: the restored parameters must make a valid model.
+        if v.b(FLAG) && v.i(N) > 50 {
+            return Err(StateError(
+                "FMU state does not fit: n > 50 with flag".into(),
+            ));
+        }
         self.x = r.f64("x")?;
         self.steps = r.i32("steps")?;
         Ok(())
@@ -659,6 +665,67 @@ fn a_non_finite_output_fails_the_step() {
         assert_eq!(api::reset::<M>(c), OK);
         init(c);
         assert_eq!(step(c, 0.0, 0.1), OK);
+        api::free_instance::<M>(c);
+    }
+}
+
+fn serialize_round_trip(c: fmi2Component) -> fmi2FMUstate {
+    let mut s: fmi2FMUstate = ptr::null_mut();
+    let mut size = 0usize;
+    // SAFETY: valid pointers; the temporary state is freed.
+    unsafe {
+        assert_eq!(api::get_fmu_state::<M>(c, &mut s), OK);
+        assert_eq!(api::serialized_fmu_state_size::<M>(c, s, &mut size), OK);
+        let mut buf = vec![0u8; size];
+        assert_eq!(
+            api::serialize_fmu_state::<M>(c, s, buf.as_mut_ptr().cast(), size),
+            OK
+        );
+        assert_eq!(api::free_fmu_state::<M>(c, &mut s), OK);
+        let mut back: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(
+            api::de_serialize_fmu_state::<M>(c, buf.as_ptr().cast(), size, &mut back),
+            OK,
+            "a state the FMU produced must deserialize"
+        );
+        back
+    }
+}
+
+#[test]
+fn states_with_parameters_set_after_a_lazy_initialization_serialize() {
+    let rec = Recorder::new();
+    let c = instantiate(&rec, false);
+    let t = 1i32;
+    let n = 60i32;
+    // SAFETY: valid pointers.
+    unsafe {
+        assert_eq!(api::enter_initialization_mode::<M>(c), OK);
+        let mut y = 0.0;
+        assert_eq!(api::get_real::<M>(c, &Y, 1, &mut y), OK, "lazy init");
+        assert_eq!(api::set_boolean::<M>(c, &FLAG, 1, &t), OK);
+        assert_eq!(api::set_integer::<M>(c, &N, 1, &n), OK);
+        // InitializationMode, parameters changed since the lazy initialization.
+        let mut s = serialize_round_trip(c);
+        assert_eq!(api::set_fmu_state::<M>(c, s), OK);
+        let mut got = 0;
+        assert_eq!(
+            api::get_integer::<M>(c, &N, 1, &mut got),
+            ERR,
+            "re-initializes"
+        );
+        assert_eq!(api::exit_initialization_mode::<M>(c), ERR);
+        assert!(rec.contains("n must be <= 50 when flag is set"));
+        // Error, with the bad parameters.
+        let mut e = serialize_round_trip(c);
+        assert_eq!(api::reset::<M>(c), OK);
+        assert_eq!(api::set_fmu_state::<M>(c, e), OK);
+        assert_eq!(step(c, 0.0, 0.1), ERR);
+        assert!(rec.contains("the FMU is in state Error"));
+        assert_eq!(api::get_integer::<M>(c, &N, 1, &mut got), OK);
+        assert_eq!(got, 60);
+        assert_eq!(api::free_fmu_state::<M>(c, &mut s), OK);
+        assert_eq!(api::free_fmu_state::<M>(c, &mut e), OK);
         api::free_instance::<M>(c);
     }
 }

@@ -20,8 +20,8 @@ fn setup<'a>(plant: &'a Fmu, ctrl: &'a Fmu, i: usize) -> (Instance<'a>, Instance
         .instantiate_with(&format!("ctrl{i}"), None, i % 2 == 1)
         .expect("instantiate controller");
     let f = i as f64;
-    p.set_r("gain1", 1.0 + 0.02 * f);
-    p.set_r("gain2", 1.0 - 0.01 * f);
+    p.set_r("gain1", 1.0 + 0.001 * f);
+    p.set_r("gain2", 1.0 + 0.001 * (i % 5) as f64);
     if i % 4 == 0 {
         p.set_r("noise_std", 0.01);
         assert_eq!(p.set("noise_seed", Value::Integer(i as i32 + 1)), OK);

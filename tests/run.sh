@@ -16,8 +16,18 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 step "package the FMUs into target/fmu (the Rust FMI tests load these binaries)"
 cargo run --release -- package
 
-step "cargo test (release profile: the numerics run as shipped)"
+step "cargo test (release profile: the numerics run as shipped; includes the fmu-conformance misuse, call-sequence, concurrency and FMU-state suites on the packaged binaries)"
 cargo test --workspace --release
+
+step "valgrind memcheck of both FMUs (tests/valgrind.sh)"
+if command -v valgrind >/dev/null; then
+    bash tests/valgrind.sh
+elif [ -n "${CI:-}" ]; then
+    echo "valgrind is missing on CI (.ci/run installs it)" >&2
+    exit 1
+else
+    echo "valgrind not installed: leak check skipped (apt-get install valgrind)"
+fi
 
 step "Python venv with the pinned test requirements (tests/.venv)"
 venv=tests/.venv

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Leak check of both packaged FMUs under valgrind memcheck: the fmu-leakcheck driver
+# (fmu-conformance/src/bin/fmu-leakcheck.rs) loads target/release/libarmplant.so and
+# libprccontroller.so, runs instantiate -> full closed loop -> FMU states -> reset ->
+# refused calls -> terminate -> free (also an instance freed in state Error), and
+# valgrind fails the run on any definitely lost byte or memory error.
+# Usage: bash tests/valgrind.sh [steps]     (after `cargo run --release -- package`)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+if ! command -v valgrind >/dev/null; then
+    echo "valgrind is not installed (apt-get install valgrind; .ci/run installs it)" >&2
+    exit 1
+fi
+for so in target/release/libarmplant.so target/release/libprccontroller.so; do
+    if [ ! -f "$so" ]; then
+        echo "$so is missing: run \`cargo run --release -- package\` first" >&2
+        exit 1
+    fi
+done
+cargo build --release -q -p fmu-conformance --bin fmu-leakcheck
+
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+# The libraries stay loaded until the process ends (no dlclose), so valgrind can name
+# the FMUs' functions and what their Rust runtime keeps in statics counts as reachable
+# (see README, Reliability).
+status=0
+FMU_LEAKCHECK_KEEP_LOADED=1 valgrind --leak-check=full --errors-for-leak-kinds=definite \
+    --error-exitcode=1 --num-callers=30 --log-file="$log" \
+    target/release/fmu-leakcheck "${1:-400}" || status=$?
+grep -E "definitely lost|ERROR SUMMARY" "$log" | sed 's/^==[0-9]*== */valgrind: /'
+if [ "$status" -ne 0 ]; then
+    cat "$log"
+    echo "valgrind memcheck failed (exit $status)" >&2
+    exit "$status"
+fi
+echo "valgrind memcheck: no definitely lost bytes, no memory errors"

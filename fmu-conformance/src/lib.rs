@@ -579,6 +579,10 @@ impl Instance<'_> {
     }
 
     /// `fmi2SetFMUstate`.
+    ///
+    /// The state pointer goes to the FMU unchecked on purpose: the suites pass NULL,
+    /// foreign and live states, and refusing the first two is the FMU's job.
+    #[allow(clippy::not_unsafe_ptr_arg_deref)]
     pub fn set_state(&self, state: fmi2FMUstate) -> fmi2Status {
         // SAFETY: live component; the state is one of this library or NULL.
         unsafe { (self.lib().fmi2SetFMUstate)(self.c, state) }
@@ -591,6 +595,10 @@ impl Instance<'_> {
     }
 
     /// `fmi2SerializedFMUstateSize` + `fmi2SerializeFMUstate`.
+    ///
+    /// The state pointer goes to the FMU unchecked on purpose: the suites pass NULL,
+    /// foreign and live states, and refusing the first two is the FMU's job.
+    #[allow(clippy::not_unsafe_ptr_arg_deref)]
     pub fn serialize(&self, state: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
         let mut size = 0usize;
         // SAFETY: live component, writable size.

@@ -14,7 +14,7 @@ const H: f64 = 0.05;
 /// Loop `i`: both instances instantiated, parameterized and initialized.
 fn setup<'a>(plant: &'a Fmu, ctrl: &'a Fmu, i: usize) -> (Instance<'a>, Instance<'a>) {
     let p = plant
-        .instantiate_with(&format!("plant{i}"), None, i % 2 == 0)
+        .instantiate_with(&format!("plant{i}"), None, i.is_multiple_of(2))
         .expect("instantiate plant");
     let c = ctrl
         .instantiate_with(&format!("ctrl{i}"), None, i % 2 == 1)
@@ -22,7 +22,7 @@ fn setup<'a>(plant: &'a Fmu, ctrl: &'a Fmu, i: usize) -> (Instance<'a>, Instance
     let f = i as f64;
     p.set_r("gain1", 1.0 + 0.001 * f);
     p.set_r("gain2", 1.0 + 0.001 * (i % 5) as f64);
-    if i % 4 == 0 {
+    if i.is_multiple_of(4) {
         p.set_r("noise_std", 0.01);
         assert_eq!(p.set("noise_seed", Value::Integer(i as i32 + 1)), OK);
     }

@@ -42,7 +42,8 @@ impl Ctx {
 
 macro_rules! ensure {
     ($cond:expr, $($fmt:tt)+) => {
-        if !$cond {
+        if $cond {
+        } else {
             return Err(format!($($fmt)+));
         }
     };

@@ -212,7 +212,7 @@ const STRINGS: [&str; 4] = ["arm.toml", "missing.toml", "", "ümlaut %s.toml"];
 /// The variable a pick means: mostly one of type `ty`, sometimes any or an invalid one.
 fn pick_vr(md: &ModelDescription, ty: Ty, pick: u16) -> u32 {
     let of_ty: Vec<&Var> = md.variables.iter().filter(|v| v.ty == ty).collect();
-    if pick % 4 != 0 && !of_ty.is_empty() {
+    if !pick.is_multiple_of(4) && !of_ty.is_empty() {
         return of_ty[(pick / 4) as usize % of_ty.len()].vr;
     }
     let n = md.variables.len();

@@ -116,7 +116,11 @@ pub trait Model: Clone + Send + Sized + 'static {
         h: f64,
     ) -> Result<(), StepError>;
 
-    /// Write the model's non-variable state (variables are saved by the layer).
+    /// Write the model's non-variable state (variables are saved by the layer). Only
+    /// called while that state can be observed: not in Instantiated, not in
+    /// InitializationMode with parameters changed since the last [`Model::initialize`],
+    /// not in Error; such states restore with a fresh [`Model::new`] instead, so a
+    /// model may refuse in `deserialize` whatever does not fit the restored parameters.
     fn serialize(&self, w: &mut StateWriter);
 
     /// Read back what [`Model::serialize`] wrote. `values` already holds the restored

@@ -25,6 +25,11 @@ fn type_tag<M: Model>(magic: u64) -> u64 {
 }
 
 /// One FMU instance.
+///
+/// `repr(C)` with the tag first: [`resolve`] reads the tag through a pointer that may be
+/// an instance of another model (a host mixing up libraries), so it must sit at the same
+/// offset in every `Instance<M>`.
+#[repr(C)]
 pub struct Instance<M: Model> {
     tag: u64,
     state: State,
@@ -44,7 +49,9 @@ pub struct Instance<M: Model> {
 }
 
 /// A saved FMU state (`fmi2FMUstate`): the instance's data, cloned, never memcpy'd.
+/// `repr(C)`, tag first, for the same reason as [`Instance`].
 #[derive(Clone)]
+#[repr(C)]
 struct Snapshot<M: Model> {
     tag: u64,
     state: State,
@@ -87,6 +94,15 @@ impl<M: Model> Instance<M> {
                     .error(&format!("{fname}: initialization failed: {e}"));
                 return fmi2Status::fmi2Error;
             }
+            // The same check as at fmi2ExitInitializationMode; the model stays stale
+            // (dirty), so nothing of this attempt is kept or serialized.
+            if let Some((v, x)) = non_finite_output::<M>(&self.values) {
+                self.logger.error(&format!(
+                    "{fname}: initialization failed: the initial output '{}' is {x} (parameters or inputs out of a usable range)",
+                    v.name
+                ));
+                return fmi2Status::fmi2Error;
+            }
             self.dirty = false;
         }
         fmi2Status::fmi2OK
@@ -116,6 +132,21 @@ impl<M: Model> Instance<M> {
     }
 }
 
+/// Whether the model's own state in a snapshot can ever be observed. Before
+/// initialization with parameters changed since the last `Model::initialize` (always so
+/// in Instantiated) the next read or `fmi2ExitInitializationMode` initializes again, and
+/// in Error only values are read: in both cases the model state is dead, and it may not
+/// even fit the saved parameters (a parameter set to a bad value after a lazy
+/// initialization), so it is not serialized and a fresh model is used on restore.
+/// In-memory FMU states keep it, which is indistinguishable through the API.
+fn model_is_live(state: State, dirty: bool) -> bool {
+    match state {
+        State::Instantiated | State::InitializationMode => !dirty,
+        State::Error => false,
+        _ => true,
+    }
+}
+
 fn serialize_snapshot<M: Model>(s: &Snapshot<M>, guid: &str) -> Vec<u8> {
     let info = M::info();
     let mut w = StateWriter::new();
@@ -126,9 +157,13 @@ fn serialize_snapshot<M: Model>(s: &Snapshot<M>, guid: &str) -> Vec<u8> {
     w.f64(s.stop_time.unwrap_or(0.0));
     w.bool(s.dirty);
     s.values.serialize(info, &mut w);
-    let mut m = StateWriter::new();
-    s.model.serialize(&mut m);
-    w.bytes(&m.into_inner());
+    let live = model_is_live(s.state, s.dirty);
+    w.bool(live);
+    if live {
+        let mut m = StateWriter::new();
+        s.model.serialize(&mut m);
+        w.bytes(&m.into_inner());
+    }
     state_io::seal(
         info.model_identifier,
         guid,
@@ -156,17 +191,31 @@ fn deserialize_snapshot<M: Model>(inst: &Instance<M>, data: &[u8]) -> Result<Sna
     }
     let mut values = Values::from_start(info);
     values.deserialize(info, &mut r).map_err(|e| e.0)?;
-    let model_bytes = r.bytes("model state").map_err(|e| e.0)?;
-    r.finish("the model state").map_err(|e| e.0)?;
-    let mut model = inst.model.clone();
-    let ctx = Context {
-        logger: &inst.logger,
-        start_time,
-        stop_time: has_stop.then_some(stop),
+    let live = r.bool("model flag").map_err(|e| e.0)?;
+    if live != model_is_live(state, dirty) {
+        return Err("FMU state is corrupted: model flag does not match the FMI state".into());
+    }
+    let model = if live {
+        let model_bytes = r.bytes("model state").map_err(|e| e.0)?;
+        r.finish("the model state").map_err(|e| e.0)?;
+        let mut model = inst.model.clone();
+        let ctx = Context {
+            logger: &inst.logger,
+            start_time,
+            stop_time: has_stop.then_some(stop),
+        };
+        let mut mr = StateReader::new(model_bytes);
+        model.deserialize(&mut mr, &values, &ctx).map_err(|e| e.0)?;
+        mr.finish("the model state").map_err(|e| e.0)?;
+        model
+    } else {
+        r.finish("the variable values").map_err(|e| e.0)?;
+        M::new(&InstantiateContext {
+            instance_name: &inst.instance_name,
+            resources: &inst.resources,
+            logger: &inst.logger,
+        })?
     };
-    let mut mr = StateReader::new(model_bytes);
-    model.deserialize(&mut mr, &values, &ctx).map_err(|e| e.0)?;
-    mr.finish("the model state").map_err(|e| e.0)?;
     Ok(Snapshot {
         tag: type_tag::<M>(SNAPSHOT_MAGIC),
         state,
@@ -246,6 +295,16 @@ unsafe fn with_instance<M: Model>(
             fmi2Status::fmi2Error
         }
     }
+}
+
+/// The first Real output that is NaN or infinite, if any.
+fn non_finite_output<M: Model>(values: &Values) -> Option<(&'static Variable, f64)> {
+    M::info()
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output && v.ty == VarType::Real)
+        .map(|v| (v, values.r(v.vr)))
+        .find(|(_, x)| !x.is_finite())
 }
 
 fn fail(logger: &Logger, message: String) -> fmi2Status {
@@ -574,6 +633,16 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
             if let Err(e) = inst.model.initialize(&mut inst.values, &ctx) {
                 inst.state = State::Error;
                 return fail(&inst.logger, format!("{f}: {e}"));
+            }
+            if let Some((v, x)) = non_finite_output::<M>(&inst.values) {
+                inst.state = State::Error;
+                return fail(
+                    &inst.logger,
+                    format!(
+                        "{f}: the initial output '{}' is {x} (parameters or inputs out of a usable range); the instance is in state Error",
+                        v.name
+                    ),
+                );
             }
             inst.dirty = false;
             inst.state = State::StepComplete;
@@ -1235,10 +1304,24 @@ pub unsafe fn do_step<M: Model>(
                 stop_time: inst.stop_time,
             };
             match inst.model.do_step(&mut inst.values, &ctx, t, h) {
-                Ok(()) => {
-                    inst.time = t + h;
-                    fmi2Status::fmi2OK
-                }
+                Ok(()) => match non_finite_output::<M>(&inst.values) {
+                    // Never a silent garbage output (e.g. an overflow from huge inputs):
+                    // the model state is already advanced, so the step failed.
+                    Some((v, x)) => {
+                        inst.state = State::Error;
+                        fail(
+                            &inst.logger,
+                            format!(
+                                "{f}: the step from t = {t} by {h} produced output '{}' = {x}; the instance is in state Error (fmi2Reset or restore an FMU state)",
+                                v.name
+                            ),
+                        )
+                    }
+                    None => {
+                        inst.time = t + h;
+                        fmi2Status::fmi2OK
+                    }
+                },
                 Err(StepError::Rejected(e)) => fail(&inst.logger, format!("{f}: {e}")),
                 Err(StepError::Failed(e)) => {
                     inst.state = State::Error;

@@ -212,3 +212,5 @@ library! {
     fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE = "fmi2GetBooleanStatus",
     fmi2GetStringStatus: fmi2GetStringStatusTYPE = "fmi2GetStringStatus",
 }
+
+pub mod slave;

@@ -1,0 +1,94 @@
+//! Zero heap allocations per `fmi2DoStep` (and per `fmi2SetReal` / `fmi2GetReal` of a
+//! master's step) of ArmPlant, through the exported C functions of the rlib, counted with
+//! a global allocator (issue 6). The math-level check is `prc/tests/plant_alloc.rs`.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use armplant::{ArmPlant, vr};
+use fmi2_slave::Model;
+use fmi2_testkit::Recorder;
+use fmi2_testkit::slave::Slave;
+
+/// Counts the current thread's allocations (the harness's threads cannot disturb it).
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    // `try_with`: allocations during thread teardown must not panic.
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: forwards to the system allocator; the counter has no effect on the memory.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        bump();
+        // SAFETY: forwarded contract.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        bump();
+        // SAFETY: forwarded contract.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        bump();
+        // SAFETY: forwarded contract.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded contract.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCS.with(Cell::get)
+}
+
+#[test]
+fn master_step_does_not_allocate_once_warm() {
+    let guid = fmi2_slave::guid::guid(ArmPlant::info());
+    // Default; dead time between grid points (two ZOH pieces per step); noise on.
+    for (dead_time, noise_std) in [(0.0, 0.0), (0.12, 0.0), (0.03, 0.2)] {
+        let rec = Recorder::new();
+        let at_start = allocations();
+        let mut s = Slave::instantiate(fmi2_testkit::rlib_fns!(), "plant", &guid, None, &rec);
+        assert!(
+            allocations() > at_start,
+            "the counter sees the FMU's allocations"
+        );
+        s.set_reals(&[vr::DEAD_TIME, vr::NOISE_STD], &[dead_time, noise_std]);
+        s.initialize(0.0);
+        let mut y = [0.0; 2];
+        let mut step = |s: &mut Slave<'_>, k: usize| {
+            let u = [
+                (k as f64 * 0.01).sin() * 5.0,
+                (k as f64 * 0.013).cos() * 3.0,
+            ];
+            s.set_reals(&[vr::U1, vr::U2], &u);
+            s.do_step(0.05);
+            s.get_reals(&[vr::Y1, vr::Y2], &mut y);
+        };
+        // Warm-up: the ZOH cache fills and the delay line reaches its length.
+        for k in 0..20 {
+            step(&mut s, k);
+        }
+        let before = allocations();
+        for k in 20..5020 {
+            step(&mut s, k);
+        }
+        let n = allocations() - before;
+        assert_eq!(
+            n, 0,
+            "dead_time = {dead_time}, noise_std = {noise_std}: {n} allocations in 5000 steps"
+        );
+        assert!(y.iter().all(|v| v.is_finite()));
+    }
+}

@@ -9,8 +9,14 @@
 //!
 //! The difference of the two totals ("Collected") divided by 4000 is the cost of one step.
 //! Cases: `k2` (Table 1), `amp80` (first-move amplitude limits at 80 % of the peaks),
-//! `amp80_all` (the same on all moves), `robust` (modal K = 40), `design_k2`,
+//! `amp80_all` (the same on all moves), `ylim` (output limits, full QP with 80 rows),
+//! `robust` (modal K = 40), `design_k2`,
 //! `design_k20` (the count is then the number of designs).
+//!
+//! With a third argument `hash`, it prints an FNV-1a hash of the bits of ẑ, u and µ̂
+//! after every step: equal hashes before and after a change prove that the change is
+//! bit-identical on that case. With `PROBE_DUMP=<file>` it writes u after every step (one
+//! line per step) to compare runs numerically.
 
 #[path = "../benches/common/mod.rs"]
 mod common;
@@ -33,6 +39,14 @@ fn main() {
             ..ControllerConfig::default()
         },
         "robust" => common::robust(),
+        "ylim" => ControllerConfig {
+            limits: prc::constraints::Limits {
+                y_min: vec![-39.0, -44.0],
+                y_max: vec![59.0, 94.0],
+                ..prc::constraints::Limits::none()
+            },
+            ..ControllerConfig::default()
+        },
         "design_k20" => common::modal(20),
         other => panic!("unknown case {other}"),
     };
@@ -46,6 +60,11 @@ fn main() {
     let rec = common::record(&mut ctrl, 800);
     ctrl.restore(&rec.start).unwrap();
     let mut replay = common::Replay::new(rec);
+    let hash = args.get(3).is_some_and(|s| s == "hash");
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut dump = std::env::var("PROBE_DUMP")
+        .ok()
+        .map(|p| std::fs::File::create(p).unwrap());
     let mut qp = 0;
     for _ in 0..count {
         let (wrap, y, r) = replay.next();
@@ -53,9 +72,23 @@ fn main() {
             ctrl.restore(&replay.rec.start).unwrap();
         }
         qp += black_box(ctrl.step(black_box(&y), black_box(&r)).unwrap()).qp_iterations;
+        if let Some(f) = dump.as_mut() {
+            use std::io::Write;
+            writeln!(f, "{:e} {:e}", ctrl.u()[0], ctrl.u()[1]).unwrap();
+        }
+        if hash {
+            for v in ctrl.z_hat().iter().chain(ctrl.u()).chain(ctrl.mu()) {
+                for b in v.to_bits().to_le_bytes() {
+                    h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+                }
+            }
+        }
     }
     eprintln!(
         "{case}: {count} steps, {qp} QP iterations, u = {:?}",
         ctrl.u()
     );
+    if hash {
+        println!("{case}: hash {h:016x}");
+    }
 }

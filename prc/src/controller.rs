@@ -307,6 +307,9 @@ pub struct Controller {
     mpc: Mpc,
     constrained: Option<ConstrainedMpc>,
     blocks: Vec<(usize, usize)>,
+    /// The diagonal blocks of Am packed one after the other, each column-major (for the
+    /// observer step's contiguous block products).
+    am_packed: Vec<f64>,
     am: DMatrix<f64>,
     bm: DMatrix<f64>,
     cm: DMatrix<f64>,
@@ -409,6 +412,26 @@ fn check_len(what: &'static str, v: &[f64], expected: usize) -> Result<(), StepE
             expected,
             got: v.len(),
         })
+    }
+}
+
+/// The diagonal blocks (offset, size) of `a`, each column-major, one after the other.
+fn pack_blocks(a: &DMatrix<f64>, blocks: &[(usize, usize)]) -> Vec<f64> {
+    let mut packed = Vec::with_capacity(blocks.iter().map(|&(_, s)| s * s).sum());
+    for &(off, size) in blocks {
+        for j in 0..size {
+            packed.extend(a.view((off, off + j), (size, 1)).iter());
+        }
+    }
+    packed
+}
+
+/// `acc[i] += a[i] * x` over the common length (one column of a matrix-vector product,
+/// in the order and rounding of nalgebra's `gemv` with α = β = 1).
+#[inline(always)]
+fn axpy(acc: &mut [f64], a: &[f64], x: f64) {
+    for (t, &ai) in acc.iter_mut().zip(a) {
+        *t += ai * x;
     }
 }
 
@@ -555,6 +578,7 @@ impl Controller {
             obs,
             mpc,
             constrained,
+            am_packed: pack_blocks(am, &blocks),
             blocks,
             am: am.clone(),
             bm: bm.clone(),
@@ -586,32 +610,54 @@ impl Controller {
     }
 
     /// u(k) = ũ(k) − µ̂(k) from the current ẑ(k), u(k−1) and the reference preview.
+    ///
+    /// Hand-written loops over the contiguous column-major data, in exactly the order of
+    /// operations of the `nalgebra` products they replace (`gemv` accumulates column by
+    /// column), so the results are bit-identical to them.
     fn compute_move(&mut self) -> StepResult {
         let (n, m) = (self.n, self.m);
         let nd = self.im.dim();
-        let xm = self.z.rows(0, n);
-        let xi = self.z.rows(n, nd);
-        // µ̂ = Cd ξ̂.
-        match self.ad {
-            AdStructure::Companion(_) => self.mu.copy_from(&xi.rows(0, m)),
-            AdStructure::Modal(_) => {
-                self.mu.copy_from(&xi.rows(0, m));
-                for k in 1..=self.im.harmonics {
-                    self.mu += xi.rows((2 * k - 1) * m, m);
+        let z = self.z.as_slice();
+        let (xm, xi) = (&z[..n], &z[n..n + nd]);
+        // µ̂ = Cd ξ̂: c0 (companion: µ(k)) plus, modal, the cosine part of every harmonic.
+        let mu = self.mu.as_mut_slice();
+        mu.copy_from_slice(&xi[..m]);
+        if let AdStructure::Modal(_) = self.ad {
+            for k in 1..=self.im.harmonics {
+                let a = (2 * k - 1) * m;
+                for (mi, &c) in mu.iter_mut().zip(&xi[a..a + m]) {
+                    *mi += c;
                 }
             }
         }
         let mut result = StepResult::default();
         match self.constrained.as_mut() {
             None => {
-                // ũ = −K x̂m (eq. 18, first block row).
-                let mut ut = nalgebra::DVectorViewMut::from_slice(&mut self.u_tilde, m);
-                ut.gemv(-1.0, &self.mpc.gain, &xm, 0.0);
+                // ũ = −K x̂m (eq. 18, first block row), as gemv(−1, K, x̂m, 0).
+                let mut cols = self.mpc.gain.as_slice().chunks_exact(m).zip(xm);
+                let ut = &mut self.u_tilde[..m];
+                if let Some((k0, &x0)) = cols.next() {
+                    for (t, &kij) in ut.iter_mut().zip(k0) {
+                        *t = -kij * x0;
+                    }
+                }
+                if let [t0, t1] = ut {
+                    for (kj, &xj) in cols {
+                        *t0 -= kj[0] * xj;
+                        *t1 -= kj[1] * xj;
+                    }
+                } else {
+                    for (kj, &xj) in cols {
+                        for (t, &kij) in ut.iter_mut().zip(kj) {
+                            *t -= kij * xj;
+                        }
+                    }
+                }
             }
             Some(c) => {
                 let report = c.first_move(
-                    xm.as_slice(),
-                    xi.as_slice(),
+                    xm,
+                    xi,
                     self.u_prev.as_slice(),
                     &self.preview,
                     &mut self.u_tilde,
@@ -630,33 +676,63 @@ impl Controller {
     /// ẑ(k+1) = Ao ẑ(k) + Bo u(k) + Kob e, e = y − r − Co ẑ(k) (eq. 19), exploiting the
     /// structure: block-diagonal Am, Bm·Cd ξ̂ = Bm µ̂, companion shift or modal rotations
     /// for Ad, and one dense nz × m product for Kob·e.
+    ///
+    /// Every entry is accumulated in the order of the `nalgebra` formulation
+    /// (per block `gemv(1, A_b, x̂_b, 0)`, then `gemv(1, Bm, u + µ̂, 1)`, the Ad part, then
+    /// `gemv(1, Kob, e, 1)`, with `e` from `gemv(−1, Cm, x̂m, 1)`), so the result is
+    /// bit-identical to it; the loops run over contiguous slices.
     fn observer_update(&mut self, y: &[f64], r: &[f64]) {
         let (n, m) = (self.n, self.m);
         let nd = self.im.dim();
+        let nz = n + nd;
+        let z = self.z.as_slice();
+        let (xm, xi) = (&z[..n], &z[n..nz]);
         // Innovation e = (y − r) − Cm x̂m.
+        let e = self.innov.as_mut_slice();
         for i in 0..m {
-            self.innov[i] = y[i] - r[i];
+            e[i] = y[i] - r[i];
         }
-        let xm = self.z.rows(0, n);
-        self.innov.gemv(-1.0, &self.cm, &xm, 1.0);
-        // v = u + µ̂ (µ̂ = Cd ξ̂ was computed with u(k)).
-        self.v.copy_from(&self.u);
-        self.v += &self.mu;
-        // x̂m(k+1) = Am x̂m + Bm (u + µ̂).
-        {
-            let (z, z_next) = (&self.z, &mut self.z_next);
-            for &(off, size) in &self.blocks {
-                let a = self.am.view((off, off), (size, size));
-                let mut dst = z_next.rows_mut(off, size);
-                dst.gemv(1.0, &a, &z.rows(off, size), 0.0);
+        let cols = self.cm.as_slice().chunks_exact(m).zip(xm);
+        if let [e0, e1] = e {
+            for (cj, &xj) in cols {
+                *e0 -= cj[0] * xj;
+                *e1 -= cj[1] * xj;
             }
-            let mut xn = z_next.rows_mut(0, n);
-            xn.gemv(1.0, &self.bm, &self.v, 1.0);
+        } else {
+            for (cj, &xj) in cols {
+                for (ei, &cij) in e.iter_mut().zip(cj) {
+                    *ei -= cij * xj;
+                }
+            }
+        }
+        // v = u + µ̂ (µ̂ = Cd ξ̂ was computed with u(k)).
+        let v = self.v.as_mut_slice();
+        for i in 0..m {
+            v[i] = self.u[i] + self.mu[i];
+        }
+        let zn = self.z_next.as_mut_slice();
+        // x̂m(k+1) = Am x̂m + Bm (u + µ̂), Am block by block.
+        let mut a = self.am_packed.as_slice();
+        for &(off, size) in &self.blocks {
+            let (blk, rest) = a.split_at(size * size);
+            a = rest;
+            let dst = &mut zn[off..off + size];
+            let mut cols = blk.chunks_exact(size).zip(&xm[off..off + size]);
+            if let Some((a0, &x0)) = cols.next() {
+                for (t, &aij) in dst.iter_mut().zip(a0) {
+                    *t = aij * x0;
+                }
+            }
+            for (aj, &xj) in cols {
+                axpy(dst, aj, xj);
+            }
+        }
+        for (bc, &vc) in self.bm.as_slice().chunks_exact(n).zip(v.iter()) {
+            axpy(&mut zn[..n], bc, vc);
         }
         // ξ̂(k+1) = Ad ξ̂.
         {
-            let xi = self.z.rows(n, nd);
-            let mut xn = self.z_next.rows_mut(n, nd);
+            let xn = &mut zn[n..nz];
             match &self.ad {
                 AdStructure::Companion(row) => {
                     for i in 0..m {
@@ -666,14 +742,10 @@ impl Controller {
                         }
                         xn[i] = acc;
                     }
-                    for j in m..nd {
-                        xn[j] = xi[j - m];
-                    }
+                    xn[m..nd].copy_from_slice(&xi[..nd - m]);
                 }
                 AdStructure::Modal(rot) => {
-                    for i in 0..m {
-                        xn[i] = xi[i];
-                    }
+                    xn[..m].copy_from_slice(&xi[..m]);
                     for (k, &(c, s)) in rot.iter().enumerate() {
                         let a = (2 * k + 1) * m;
                         for i in 0..m {
@@ -686,7 +758,9 @@ impl Controller {
             }
         }
         // + Kob e.
-        self.z_next.gemv(1.0, &self.obs.kob, &self.innov, 1.0);
+        for (kc, &ec) in self.obs.kob.as_slice().chunks_exact(nz).zip(e.iter()) {
+            axpy(zn, kc, ec);
+        }
         std::mem::swap(&mut self.z, &mut self.z_next);
     }
 
@@ -697,7 +771,14 @@ impl Controller {
         check_len("r", r, self.m)?;
         check_finite("y", y)?;
         check_finite("r", r)?;
-        self.fill_preview_hold(r);
+        // Only output limits read the preview.
+        if self
+            .constrained
+            .as_ref()
+            .is_some_and(|c| c.has_output_limits())
+        {
+            self.fill_preview_hold(r);
+        }
         Ok(self.step_unchecked(y, r))
     }
 

@@ -277,6 +277,14 @@ enum Row {
 
 /// Solver settings: presolve must be off or Clarabel refuses data updates; tolerances
 /// tighter than the defaults (1e-8) so that the first move is accurate to ~1e-8.
+///
+/// Tuned for these small QPs (issue 6, measured with callgrind on the arm with amplitude
+/// limits, `examples/step_probe.rs`): no iterative refinement of the KKT solves (−18 %
+/// instructions per solve, same number of interior-point iterations) and a step to 99.9 %
+/// of the distance to the cone boundary instead of 99 % (≈ 12 % fewer iterations).
+/// Termination is still decided on the true residuals with the tolerances above; the
+/// solved first moves stay within 4.1e-8 of the exact optimum (3.9e-8 with Clarabel's
+/// defaults for both), bounded in `tests/qp_accuracy.rs`.
 fn settings() -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
         .presolve_enable(false)
@@ -284,6 +292,8 @@ fn settings() -> DefaultSettings<f64> {
         .tol_gap_abs(1e-10)
         .tol_gap_rel(1e-10)
         .tol_feas(1e-10)
+        .iterative_refinement_enable(false)
+        .max_step_fraction(0.999)
         .build()
         .expect("static Clarabel settings are valid")
 }

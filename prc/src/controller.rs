@@ -707,8 +707,8 @@ impl Controller {
         }
         // v = u + µ̂ (µ̂ = Cd ξ̂ was computed with u(k)).
         let v = self.v.as_mut_slice();
-        for i in 0..m {
-            v[i] = self.u[i] + self.mu[i];
+        for ((vi, &ui), &mi) in v.iter_mut().zip(self.u.iter()).zip(self.mu.iter()) {
+            *vi = ui + mi;
         }
         let zn = self.z_next.as_mut_slice();
         // x̂m(k+1) = Am x̂m + Bm (u + µ̂), Am block by block.

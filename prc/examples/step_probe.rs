@@ -11,7 +11,8 @@
 //! Cases: `k2` (Table 1), `amp80` (first-move amplitude limits at 80 % of the peaks),
 //! `amp80_all` (the same on all moves), `ylim` (output limits, full QP with 80 rows),
 //! `robust` (modal K = 40), `design_k2`,
-//! `design_k20` (the count is then the number of designs).
+//! `design_k20` (the count is then the number of designs), `plant`, `plant_delay` (the
+//! ArmPlant math at h = 0.05, without / with a 0.12 s dead time; the count is steps).
 //!
 //! With a third argument `hash`, it prints an FNV-1a hash of the bits of ẑ, u and µ̂
 //! after every step: equal hashes before and after a change prove that the change is
@@ -29,7 +30,7 @@ fn main() {
     let case = args.get(1).map(String::as_str).unwrap_or("k2");
     let count: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let cfg = match case {
-        "k2" | "design_k2" => ControllerConfig::default(),
+        "k2" | "design_k2" | "plant" | "plant_delay" => ControllerConfig::default(),
         "amp80" => ControllerConfig {
             limits: common::limits_80(false),
             ..ControllerConfig::default()
@@ -50,6 +51,42 @@ fn main() {
         "design_k20" => common::modal(20),
         other => panic!("unknown case {other}"),
     };
+    let hash = args.get(3).is_some_and(|s| s == "hash");
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut fnv = |v: f64| {
+        for b in v.to_bits().to_le_bytes() {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    if let Some(dead_time) = match case {
+        "plant" => Some(0.0),
+        "plant_delay" => Some(0.12),
+        _ => None,
+    } {
+        // The ArmPlant math at h = 0.05 (with a dead time between grid points: two ZOH
+        // pieces per step) under a moving input.
+        let model = prc::realization::ccf16(&prc::model::TfModel::arm()).unwrap();
+        let params = prc::plant::PlantParams {
+            dead_time,
+            ..prc::plant::PlantParams::arm()
+        };
+        let mut plant = prc::plant::Plant::new(&model, &params, &[0.0; 2]).unwrap();
+        for k in 0..count {
+            let u = [
+                (k as f64 * 0.01).sin() * 5.0,
+                (k as f64 * 0.013).cos() * 3.0,
+            ];
+            plant.step(0.05, black_box(&u), &[0.0, 0.0]).unwrap();
+            if hash {
+                plant.outputs().iter().for_each(|&v| fnv(v));
+            }
+        }
+        if hash {
+            plant.state().x.iter().for_each(|&v| fnv(v));
+            println!("{case}: hash {h:016x}");
+        }
+        return;
+    }
     if case.starts_with("design") {
         for _ in 0..count {
             black_box(common::design_from_scratch(black_box(&cfg)));
@@ -60,8 +97,6 @@ fn main() {
     let rec = common::record(&mut ctrl, 800);
     ctrl.restore(&rec.start).unwrap();
     let mut replay = common::Replay::new(rec);
-    let hash = args.get(3).is_some_and(|s| s == "hash");
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut dump = std::env::var("PROBE_DUMP")
         .ok()
         .map(|p| std::fs::File::create(p).unwrap());
@@ -77,10 +112,8 @@ fn main() {
             writeln!(f, "{:e} {:e}", ctrl.u()[0], ctrl.u()[1]).unwrap();
         }
         if hash {
-            for v in ctrl.z_hat().iter().chain(ctrl.u()).chain(ctrl.mu()) {
-                for b in v.to_bits().to_le_bytes() {
-                    h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-                }
+            for &v in ctrl.z_hat().iter().chain(ctrl.u()).chain(ctrl.mu()) {
+                fnv(v);
             }
         }
     }

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 use crate::augmented::{AugmentedError, AugmentedModel};
+use crate::blockmv::{Cols, block_mv};
 use crate::constraints::{ConstrainedMpc, ConstraintError, Limits, QpStatus};
 use crate::dare::DareOptions;
 use crate::internal_model::{InternalModel, InternalModelError, InternalModelForm};
@@ -680,7 +681,8 @@ impl Controller {
     /// Every entry is accumulated in the order of the `nalgebra` formulation
     /// (per block `gemv(1, A_b, x̂_b, 0)`, then `gemv(1, Bm, u + µ̂, 1)`, the Ad part, then
     /// `gemv(1, Kob, e, 1)`, with `e` from `gemv(−1, Cm, x̂m, 1)`), so the result is
-    /// bit-identical to it; the loops run over contiguous slices.
+    /// bit-identical to it; the loops run over contiguous slices, and each Am block with
+    /// its rows of Bm and Kob is one register-blocked kernel (`blockmv`).
     fn observer_update(&mut self, y: &[f64], r: &[f64]) {
         let (n, m) = (self.n, self.m);
         let nd = self.im.dim();
@@ -711,24 +713,17 @@ impl Controller {
             *vi = ui + mi;
         }
         let zn = self.z_next.as_mut_slice();
-        // x̂m(k+1) = Am x̂m + Bm (u + µ̂), Am block by block.
+        // x̂m(k+1) = Am x̂m + Bm (u + µ̂) + (Kob e)[..n], Am block by block.
+        let (bm, kob) = (self.bm.as_slice(), self.obs.kob.as_slice());
         let mut a = self.am_packed.as_slice();
         for &(off, size) in &self.blocks {
             let (blk, rest) = a.split_at(size * size);
             a = rest;
-            let dst = &mut zn[off..off + size];
-            let mut cols = blk.chunks_exact(size).zip(&xm[off..off + size]);
-            if let Some((a0, &x0)) = cols.next() {
-                for (t, &aij) in dst.iter_mut().zip(a0) {
-                    *t = aij * x0;
-                }
-            }
-            for (aj, &xj) in cols {
-                axpy(dst, aj, xj);
-            }
-        }
-        for (bc, &vc) in self.bm.as_slice().chunks_exact(n).zip(v.iter()) {
-            axpy(&mut zn[..n], bc, vc);
+            let extra = [
+                Cols { data: &bm[off..], ld: n, w: v },
+                Cols { data: &kob[off..], ld: nz, w: e },
+            ];
+            block_mv(&mut zn[off..off + size], blk, &xm[off..off + size], &extra);
         }
         // ξ̂(k+1) = Ad ξ̂.
         {
@@ -757,9 +752,9 @@ impl Controller {
                 }
             }
         }
-        // + Kob e.
-        for (kc, &ec) in self.obs.kob.as_slice().chunks_exact(nz).zip(e.iter()) {
-            axpy(zn, kc, ec);
+        // + (Kob e)[n..].
+        for (kc, &ec) in kob.chunks_exact(nz).zip(e.iter()) {
+            axpy(&mut zn[n..nz], &kc[n..], ec);
         }
         std::mem::swap(&mut self.z, &mut self.z_next);
     }

@@ -6,6 +6,7 @@
 //! `constraints`, `controller`) and the built-in reference (`trajectory`).
 
 pub mod augmented;
+mod blockmv;
 pub mod closed_loop;
 pub mod constraints;
 pub mod controller;

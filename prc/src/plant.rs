@@ -16,6 +16,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::blockmv::{Cols, block_mv};
 use crate::discretize::zoh_siso;
 use crate::model::element_name;
 use crate::realization::BlockStateSpace;
@@ -567,18 +568,22 @@ impl Plant {
         Ok(())
     }
 
-    /// x ← Φ(δ) x + Γ(δ) v with v = history value `entry` + d, block by block.
+    /// x ← Φ(δ) x + Γ(δ) v with v = history value `entry` + d, block by block (one
+    /// register-blocked kernel per block, bit-identical to `gemv(1, Φ, x, 0)` followed by
+    /// `axpy(v, Γ, 1)`).
     fn advance(&mut self, delta: f64, entry: usize, d: &[f64], tol: f64) {
         let slot = self.cache.slot(delta, tol);
         let m = self.n_inputs;
+        let (x, tmp) = (self.x.as_mut_slice(), self.tmp.as_mut_slice());
         for (k, info) in self.blocks.iter().enumerate() {
-            let v = self.values[entry * m + info.input] + d[info.input];
+            let v = [self.values[entry * m + info.input] + d[info.input]];
             let phi = &self.cache.phi[slot][k];
             let gamma = &self.cache.gamma[slot][k];
-            let mut tmp = self.tmp.rows_mut(0, info.n);
-            tmp.gemv(1.0, phi, &self.x.rows(info.offset, info.n), 0.0);
-            tmp.axpy(v, gamma, 1.0);
-            self.x.rows_mut(info.offset, info.n).copy_from(&tmp);
+            let xb = &mut x[info.offset..info.offset + info.n];
+            let tb = &mut tmp[..info.n];
+            let extra = [Cols { data: gamma.as_slice(), ld: info.n, w: &v }];
+            block_mv(tb, phi.as_slice(), xb, &extra);
+            xb.copy_from_slice(tb);
         }
     }
 

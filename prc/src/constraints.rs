@@ -657,10 +657,19 @@ impl ConstrainedMpc {
         let (m, p) = (self.m, self.p);
         let xm_v = DVectorView::from_slice(xm, self.n);
         let xi_v = DVectorView::from_slice(xi, self.mu_pred.ncols());
-        // Unconstrained optimum Ũ* = −H⁻¹ΦᵀQ̄Fx x̂m (eq. 18).
-        self.u_unc.gemv(-1.0, &self.full_gain, &xm_v, 0.0);
-        // µ̂(k+i|k) = Cd Ad^i ξ̂(k).
-        self.mu_buf.gemv(1.0, &self.mu_pred, &xi_v, 0.0);
+        // Unconstrained optimum Ũ* = −H⁻¹ΦᵀQ̄Fx x̂m (eq. 18) and µ̂(k+i|k) = Cd Ad^i ξ̂(k);
+        // the condensed QP only needs the first move of both (the rows are independent, so
+        // computing fewer of them does not change the ones computed).
+        let k = match self.mode {
+            QpMode::Condensed => m,
+            QpMode::Full => self.npar,
+        };
+        self.u_unc
+            .rows_mut(0, k)
+            .gemv(-1.0, &self.full_gain.rows(0, k), &xm_v, 0.0);
+        self.mu_buf
+            .rows_mut(0, k)
+            .gemv(1.0, &self.mu_pred.rows(0, k), &xi_v, 0.0);
         // First-move box in ũ: amplitude ∩ rate (eq. 22); amplitude wins on conflict.
         for (ch, &up) in u_prev[..m].iter().enumerate() {
             let mu = self.mu_buf[ch];

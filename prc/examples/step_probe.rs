@@ -100,13 +100,15 @@ fn main() {
     let mut dump = std::env::var("PROBE_DUMP")
         .ok()
         .map(|p| std::fs::File::create(p).unwrap());
-    let mut qp = 0;
+    let (mut qp, mut solves) = (0, 0);
     for _ in 0..count {
         let (wrap, y, r) = replay.next();
         if wrap {
             ctrl.restore(&replay.rec.start).unwrap();
         }
-        qp += black_box(ctrl.step(black_box(&y), black_box(&r)).unwrap()).qp_iterations;
+        let res = black_box(ctrl.step(black_box(&y), black_box(&r)).unwrap());
+        qp += res.qp_iterations;
+        solves += usize::from(res.qp_status == prc::constraints::QpStatus::Solved);
         if let Some(f) = dump.as_mut() {
             use std::io::Write;
             writeln!(f, "{:e} {:e}", ctrl.u()[0], ctrl.u()[1]).unwrap();
@@ -118,7 +120,7 @@ fn main() {
         }
     }
     eprintln!(
-        "{case}: {count} steps, {qp} QP iterations, u = {:?}",
+        "{case}: {count} steps, {solves} QP solves, {qp} QP iterations, u = {:?}",
         ctrl.u()
     );
     if hash {

@@ -720,8 +720,16 @@ impl Controller {
             let (blk, rest) = a.split_at(size * size);
             a = rest;
             let extra = [
-                Cols { data: &bm[off..], ld: n, w: v },
-                Cols { data: &kob[off..], ld: nz, w: e },
+                Cols {
+                    data: &bm[off..],
+                    ld: n,
+                    w: v,
+                },
+                Cols {
+                    data: &kob[off..],
+                    ld: nz,
+                    w: e,
+                },
             ];
             block_mv(&mut zn[off..off + size], blk, &xm[off..off + size], &extra);
         }

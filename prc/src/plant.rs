@@ -581,7 +581,11 @@ impl Plant {
             let gamma = &self.cache.gamma[slot][k];
             let xb = &mut x[info.offset..info.offset + info.n];
             let tb = &mut tmp[..info.n];
-            let extra = [Cols { data: gamma.as_slice(), ld: info.n, w: &v }];
+            let extra = [Cols {
+                data: gamma.as_slice(),
+                ld: info.n,
+                w: &v,
+            }];
             block_mv(tb, phi.as_slice(), xb, &extra);
             xb.copy_from_slice(tb);
         }

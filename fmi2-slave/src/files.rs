@@ -28,3 +28,27 @@ pub fn write_fmu_files<M: Model>(dir: &Path) -> std::io::Result<()> {
     }
     Ok(())
 }
+
+/// Check the generated files that are kept in the repository against the variable table:
+/// `modelDescription/<modelIdentifier>.xml` and the variable table in `README.md`, both
+/// under `workspace_root`. With `PRC_FMU_BLESS` set in the environment they are rewritten
+/// instead. Each FMU crate runs this in a unit test.
+pub fn check_committed_files<M: Model>(workspace_root: &Path) -> Result<(), String> {
+    let info = M::info();
+    let bless = std::env::var_os("PRC_FMU_BLESS").is_some();
+    let path = workspace_root
+        .join("modelDescription")
+        .join(format!("{}.xml", info.model_identifier));
+    let generated = crate::xml::model_description(info);
+    if bless {
+        fs::write(&path, &generated).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    let committed = fs::read_to_string(&path).unwrap_or_default();
+    if committed != generated {
+        return Err(format!(
+            "{} differs from the variable table; regenerate with PRC_FMU_BLESS=1 cargo test --release",
+            path.display()
+        ));
+    }
+    crate::markdown::check_readme(info, &workspace_root.join("README.md"), bless)
+}

@@ -738,27 +738,9 @@ mod tests {
     }
 
     #[test]
-    fn readme_variable_table_is_generated_from_this_table() {
-        let readme = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md"));
-        let bless = std::env::var_os("PRC_FMU_BLESS").is_some();
-        fmi2_slave::markdown::check_readme(&INFO, readme, bless).unwrap();
-    }
-
-    #[test]
-    fn model_description_matches_the_committed_copy() {
-        let generated = fmi2_slave::xml::model_description(&INFO);
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../modelDescription/PrcController.xml"
-        );
-        if std::env::var_os("PRC_FMU_BLESS").is_some() {
-            std::fs::write(path, &generated).unwrap();
-        }
-        let committed = std::fs::read_to_string(path).unwrap_or_default();
-        assert!(
-            committed == generated,
-            "modelDescription/PrcController.xml differs from the variable table; regenerate with PRC_FMU_BLESS=1 cargo test -p fmu-controller"
-        );
+    fn committed_model_description_and_readme_table_match_this_table() {
+        let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+        fmi2_slave::files::check_committed_files::<PrcController>(root).unwrap();
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! controller side (`internal_model` → `augmented` → `dare` → `observer`, `mpc`,
 //! `constraints`, `controller`) and the built-in reference (`trajectory`).
 
+pub mod analysis;
 pub mod augmented;
 pub mod closed_loop;
 pub mod constraints;

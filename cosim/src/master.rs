@@ -133,6 +133,9 @@ struct Comp {
     inst: InstanceCS,
     /// fmi2Error/fmi2Fatal seen: no fmi2Terminate.
     broken: bool,
+    /// Left initialization mode: before that FMI 2.0 allows fmi2FreeInstance (and
+    /// fmi2Reset) but not fmi2Terminate, e.g. when another component failed to initialize.
+    initialized: bool,
 }
 
 /// A batched get from one component into contiguous slots.
@@ -234,6 +237,7 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
             name: c.name.clone(),
             inst,
             broken: false,
+            initialized: false,
         });
     }
     let load = t0.elapsed();
@@ -499,6 +503,7 @@ impl<'s> Machine<'s> {
                 "fmi2ExitInitializationMode",
                 Common::exit_initialization_mode(&mut self.comps[ci].inst),
             )?;
+            self.comps[ci].initialized = true;
         }
         Ok(())
     }
@@ -709,7 +714,7 @@ impl<'s> Machine<'s> {
 
     fn terminate(&mut self) {
         for c in &mut self.comps {
-            if c.broken {
+            if c.broken || !c.initialized {
                 continue;
             }
             if let Err(e) = Common::terminate(&mut c.inst) {

@@ -7,8 +7,13 @@
 //! - [`master`]: the run through the FMI API (the `fmi` crate);
 //! - [`signal`]: CSV input signals; [`output`]: CSV results; [`plot`]: the PNG;
 //!   [`report`]: the tracking-error table; [`info`]: `cosim info`;
-//! - [`package`]: `cosim package`.
+//! - [`package`]: `cosim package`;
+//! - [`analyze`]: `cosim analyze` (the design analysis of `prc::analysis`);
+//!   [`study`]: `cosim study`; [`figures`]: their charts; [`cli_extra`]: their options.
 
+pub mod analyze;
+pub mod cli_extra;
+pub mod figures;
 pub mod info;
 pub mod logging;
 pub mod master;
@@ -19,4 +24,5 @@ pub mod plot;
 pub mod report;
 pub mod schedule;
 pub mod signal;
+pub mod study;
 pub mod system;

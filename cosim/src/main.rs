@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use cosim::master::{self, RunOptions};
 use cosim::model::ModelInfo;
 use cosim::system::{self, Overrides, Source};
-use cosim::{info, logging, output, package, plot, report};
+use cosim::{cli_extra, info, logging, output, package, plot, report};
 
 #[derive(Parser)]
 #[command(
@@ -76,6 +76,11 @@ enum Command {
         /// The .fmu file.
         fmu: PathBuf,
     },
+    /// Design analysis of a PrcController parameter set on the arm (no FMUs): eigenvalues,
+    /// S and T, margins, noise amplification.
+    Analyze(cli_extra::AnalyzeArgs),
+    /// Regenerate the study: paper reproduction, robust mode, harmonics, Laguerre.
+    Study(cli_extra::StudyArgs),
 }
 
 fn main() -> ExitCode {
@@ -88,6 +93,8 @@ fn main() -> ExitCode {
             print!("{s}");
             ExitCode::SUCCESS
         }),
+        Some(Command::Analyze(args)) => cli_extra::analyze(&root, args),
+        Some(Command::Study(args)) => cli_extra::study(&root, args),
         Some(Command::Run {
             system,
             stop_time,

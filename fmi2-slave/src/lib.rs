@@ -105,7 +105,9 @@ pub trait Model: Clone + Send + Sized + 'static {
 
     /// Advance from `t` to `t + h`, reading inputs from and writing outputs to `values`.
     /// The layer has checked `t` against the FMU time, `h > 0`, the stop time and that
-    /// all Real inputs are finite. Must not allocate on the normal path.
+    /// all Real inputs are finite. Must not allocate on the normal path. Afterwards the
+    /// layer checks that every Real output is finite: a NaN or infinite output fails the
+    /// step (`fmi2Error`, state `Error`), as after [`Model::initialize`].
     fn do_step(
         &mut self,
         values: &mut Values,
@@ -114,7 +116,11 @@ pub trait Model: Clone + Send + Sized + 'static {
         h: f64,
     ) -> Result<(), StepError>;
 
-    /// Write the model's non-variable state (variables are saved by the layer).
+    /// Write the model's non-variable state (variables are saved by the layer). Only
+    /// called while that state can be observed: not in Instantiated, not in
+    /// InitializationMode with parameters changed since the last [`Model::initialize`],
+    /// not in Error; such states restore with a fresh [`Model::new`] instead, so a
+    /// model may refuse in `deserialize` whatever does not fit the restored parameters.
     fn serialize(&self, w: &mut StateWriter);
 
     /// Read back what [`Model::serialize`] wrote. `values` already holds the restored

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PredictiveRepetitiveController"
-  guid="{35694a7a-b3d9-506e-9b39-db7f9a4372d7}"
+  guid="{9f9c48e7-88d9-a5f6-1035-b66d89d4c8ef}"
   description="Observer-based predictive repetitive controller: a disturbance observer with an internal model of the periodic reference, an MPC on the plant model, u = u~ - mu^, optional input/rate/output constraints solved as a QP"
   version="0.1.0"
   generationTool="prc-fmu 0.1.0"
@@ -189,6 +189,14 @@
     <!-- index 38 -->
     <ScalarVariable name="dare_residual" valueReference="37" description="Relative residual of the observer Riccati solution" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="laguerre_a" valueReference="38" description="Pole a in [0, 1) of the Laguerre functions of the future moves (with laguerre_n &gt; 0)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 40 -->
+    <ScalarVariable name="laguerre_n" valueReference="39" description="Laguerre functions per input (Wang 2009); 0 = the paper&apos;s pulse basis with Nc moves" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0" min="0" max="10000"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -12,7 +12,8 @@ use fmi2_slave::{
 };
 use prc::constraints::{Limits, QpStatus};
 use prc::controller::{
-    Controller, ControllerConfig, ControllerState, form_from_code, weighting_from_code,
+    Controller, ControllerConfig, ControllerState, basis_from_code, form_from_code,
+    weighting_from_code,
 };
 use prc::discretize::DiscreteModel;
 use prc::model::TfModel;
@@ -97,6 +98,10 @@ pub mod vr {
     pub const DARE_ITERATIONS: u32 = 36;
     /// Calculated parameter dare_residual.
     pub const DARE_RESIDUAL: u32 = 37;
+    /// Parameter laguerre_a.
+    pub const LAGUERRE_A: u32 = 38;
+    /// Parameter laguerre_n.
+    pub const LAGUERRE_N: u32 = 39;
 }
 
 use vr::*;
@@ -136,7 +141,7 @@ const fn limit(
     }
 }
 
-static VARIABLES: [Variable; 38] = [
+static VARIABLES: [Variable; 40] = [
     Variable::real("y1", Y1)
         .input(Start::Real(0.0), Variability::Continuous)
         .unit("deg")
@@ -307,6 +312,17 @@ static VARIABLES: [Variable; 38] = [
     Variable::real("dare_residual", DARE_RESIDUAL)
         .calculated_parameter()
         .describe("Relative residual of the observer Riccati solution"),
+    Variable::real("laguerre_a", LAGUERRE_A)
+        .parameter(Start::Real(0.0))
+        .describe(
+            "Pole a in [0, 1) of the Laguerre functions of the future moves (with laguerre_n > 0)",
+        ),
+    Variable::integer("laguerre_n", LAGUERRE_N)
+        .parameter(Start::Integer(0))
+        .range(0.0, 10000.0)
+        .describe(
+            "Laguerre functions per input (Wang 2009); 0 = the paper's pulse basis with Nc moves",
+        ),
 ];
 
 static UNITS: [Unit; 2] = [
@@ -397,6 +413,7 @@ fn config_from(v: &Values) -> Result<ControllerConfig, String> {
     let form = form_from_code(v.i(INTERNAL_MODEL)).map_err(|e| e.to_string())?;
     let weighting = weighting_from_code(v.i(OBSERVER_WEIGHTING), v.r(WEIGHT_EXPONENT))
         .map_err(|e| e.to_string())?;
+    let basis = basis_from_code(v.i(LAGUERRE_N), v.r(LAGUERRE_A)).map_err(|e| e.to_string())?;
     Ok(ControllerConfig {
         ts: v.r(TS),
         np: int(NP, "Np")?,
@@ -415,6 +432,7 @@ fn config_from(v: &Values) -> Result<ControllerConfig, String> {
             y_max: vec![lim(v.r(Y1_MAX)), lim(v.r(Y2_MAX))],
             all_moves: v.b(CONSTRAIN_ALL_MOVES),
         },
+        basis,
         start_at_rest: v.b(START_AT_REST),
     })
 }

@@ -523,8 +523,9 @@ impl ConstrainedMpc {
             match *row {
                 Row::FirstUpper(ch) => a[(r, ch)] = 1.0,
                 Row::FirstLower(ch) => a[(r, ch)] = -1.0,
-                Row::MoveUpper(i, ch) => a[(r, i * m + ch)] = 1.0,
-                Row::MoveLower(i, ch) => a[(r, i * m + ch)] = -1.0,
+                // Move i is L(i)·Ũ (a unit row for the pulse basis, Laguerre otherwise).
+                Row::MoveUpper(i, ch) => a.row_mut(r).copy_from(&mpc.input_map(i).row(ch)),
+                Row::MoveLower(i, ch) => a.row_mut(r).copy_from(&(-mpc.input_map(i).row(ch))),
                 Row::OutUpper(i, ch) => a.row_mut(r).copy_from(&mpc.cphi.row((i - 1) * p + ch)),
                 Row::OutLower(i, ch) => a.row_mut(r).copy_from(&(-mpc.cphi.row((i - 1) * p + ch))),
             }

@@ -66,6 +66,8 @@ pub struct ControllerConfig {
     pub weighting: ObserverWeighting,
     /// Operating limits (`u1_min`, …, `constrain_all_moves`).
     pub limits: Limits,
+    /// Parameterization of the future moves (`laguerre_n`, `laguerre_a`; pulse = eq. 16).
+    pub basis: InputBasis,
     /// At-rest start (TRAJECTORY.md "Initial condition") instead of ẑ(0) = 0, u(−1) = 0
     /// (`start_at_rest`).
     pub start_at_rest: bool,
@@ -84,6 +86,7 @@ impl Default for ControllerConfig {
             form: InternalModelForm::Companion,
             weighting: ObserverWeighting::Identity,
             limits: Limits::none(),
+            basis: InputBasis::Pulse,
             start_at_rest: true,
         }
     }
@@ -141,6 +144,18 @@ impl ControllerConfig {
                 ));
             }
         }
+        if let InputBasis::Laguerre { a, terms } = self.basis {
+            if !(0.0..1.0).contains(&a) {
+                return Err(ConfigError::invalid("laguerre_a", a, "in [0, 1)"));
+            }
+            if terms < 1 {
+                return Err(ConfigError::invalid(
+                    "laguerre_n",
+                    terms,
+                    ">= 1 for the Laguerre basis (0 = pulse basis)",
+                ));
+            }
+        }
         self.limits.validate_values()
     }
 
@@ -193,6 +208,30 @@ pub fn weighting_from_code(code: i32, exponent: f64) -> Result<ObserverWeighting
             "observer_weighting",
             code,
             "0 (identity, paper) or 1 (harmonic, needs internal_model = 1)",
+        )),
+    }
+}
+
+/// `laguerre_n` (FMU Integer) and `laguerre_a` → basis: n = 0 the pulse basis of eq. 16
+/// with Nc moves (a must then be 0), n ≥ 1 that many Laguerre functions per input with
+/// pole a ∈ [0, 1) (Wang 2009).
+pub fn basis_from_code(n: i32, a: f64) -> Result<InputBasis, ConfigError> {
+    match n {
+        0 if a == 0.0 => Ok(InputBasis::Pulse),
+        0 => Err(ConfigError::invalid(
+            "laguerre_a",
+            a,
+            "0 while laguerre_n = 0 (the pulse basis); set laguerre_n >= 1 for Laguerre functions",
+        )),
+        n if n > 0 && (0.0..1.0).contains(&a) => Ok(InputBasis::Laguerre {
+            a,
+            terms: n as usize,
+        }),
+        n if n > 0 => Err(ConfigError::invalid("laguerre_a", a, "in [0, 1)")),
+        _ => Err(ConfigError::invalid(
+            "laguerre_n",
+            n,
+            ">= 0 (0 = pulse basis with Nc moves, N >= 1 Laguerre functions per input)",
         )),
     }
 }
@@ -495,15 +534,7 @@ impl Controller {
             config.rob,
             &DareOptions::default(),
         )?;
-        let mpc = Mpc::new(
-            am,
-            bm,
-            cm,
-            config.np,
-            config.nc,
-            config.rc,
-            InputBasis::Pulse,
-        )?;
+        let mpc = Mpc::new(am, bm, cm, config.np, config.nc, config.rc, config.basis)?;
         let constrained = ConstrainedMpc::new(&mpc, &im, &config.limits)?;
 
         let ad = match im.form {

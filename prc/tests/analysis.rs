@@ -14,6 +14,7 @@ use prc::analysis::{
 use prc::closed_loop::{DiscretePlant, simulate, spectral_radius};
 use prc::controller::{Controller, ControllerConfig};
 use prc::internal_model::InternalModelForm;
+use prc::mpc::InputBasis;
 use prc::observer::ObserverWeighting;
 use prc::plant::{Plant, PlantParams};
 use prc::realization::{BlockStateSpace, ccf16};
@@ -345,4 +346,112 @@ fn noise_gain_equals_the_impulse_response_energy() {
     let c3 = design(table1(1e3));
     let (_, cl3) = closed_loop(&c3, 0.93, 0.0);
     assert!(cl3.noise_gains().is_none());
+}
+
+fn laguerre(a: f64, terms: usize, base: ControllerConfig) -> ControllerConfig {
+    ControllerConfig {
+        basis: InputBasis::Laguerre { a, terms },
+        ..base
+    }
+}
+
+fn run_loop(cfg: ControllerConfig, periods: usize) -> prc::closed_loop::Simulation {
+    let mut c = design(cfg);
+    let (plant, _) = closed_loop(&c, 1.0, 0.0);
+    let x0 = plant.at_rest_state(&common::pick_and_place(0)).unwrap();
+    simulate(
+        &mut c,
+        &plant,
+        &x0,
+        &|k, out: &mut [f64]| out.copy_from_slice(&common::pick_and_place(k)),
+        None,
+        periods * N,
+    )
+    .unwrap()
+}
+
+fn max_diff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    a.iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+}
+
+#[test]
+fn laguerre_with_a_zero_equals_the_pulse_basis() {
+    // Issue 7: `laguerre_a = 0` with N functions is the pulse basis with Nc = N, for the
+    // gain and for closed-loop runs (unconstrained and with rate + all-moves limits).
+    let limits = prc::constraints::Limits {
+        u_min: vec![-45.0, -50.0],
+        u_max: vec![62.0, 97.0],
+        du_max: vec![2.0, 2.0],
+        all_moves: true,
+        ..prc::constraints::Limits::none()
+    };
+    for n in [2, 3, 6] {
+        let pulse = ControllerConfig {
+            nc: n,
+            ..ControllerConfig::default()
+        };
+        let lag = laguerre(0.0, n, pulse.clone());
+        let (cp, cl) = (design(pulse.clone()), design(lag.clone()));
+        let d = (cp.mpc_gain() - cl.mpc_gain()).amax();
+        assert!(
+            d <= 1e-12 * cp.mpc_gain().amax(),
+            "N = {n}: gain differs by {d:e}"
+        );
+        let (sp, sl) = (run_loop(pulse.clone(), 2), run_loop(lag.clone(), 2));
+        assert!(max_diff(&sp.y, &sl.y) <= 1e-12 * 100.0, "N = {n}: y");
+        assert!(max_diff(&sp.u, &sl.u) <= 1e-12 * 100.0, "N = {n}: u");
+        let limited = |c: ControllerConfig| ControllerConfig {
+            limits: limits.clone(),
+            ..c
+        };
+        let (sp, sl) = (run_loop(limited(pulse), 1), run_loop(limited(lag), 1));
+        assert!(
+            sp.qp_status
+                .iter()
+                .any(|s| *s != prc::constraints::QpStatus::Unconstrained)
+        );
+        assert!(max_diff(&sp.u, &sl.u) <= 1e-9, "N = {n}: constrained u");
+    }
+}
+
+#[test]
+fn laguerre_loop_is_stable_and_respects_move_limits() {
+    let cfg = laguerre(0.6, 3, ControllerConfig::default());
+    let c = design(cfg.clone());
+    let (_, cl) = closed_loop(&c, 1.0, 0.0);
+    assert!(cl.spectral_radius().unwrap() < 1.0);
+    // Notches at the harmonics do not depend on the MPC parameterization.
+    let worst = cl
+        .sigma(&harmonic_omegas(2))
+        .iter()
+        .map(|p| p.s_max)
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "{worst:e}");
+    let limits = prc::constraints::Limits {
+        u_min: vec![-45.0, -50.0],
+        u_max: vec![62.0, 97.0],
+        all_moves: true,
+        ..prc::constraints::Limits::none()
+    };
+    let sim = run_loop(
+        ControllerConfig {
+            limits: limits.clone(),
+            ..cfg
+        },
+        2,
+    );
+    for u in &sim.u {
+        for ch in 0..2 {
+            assert!(u[ch] <= limits.u_max[ch] + 1e-7 && u[ch] >= limits.u_min[ch] - 1e-7);
+        }
+    }
+    assert!(
+        sim.qp_status
+            .iter()
+            .all(|s| *s != prc::constraints::QpStatus::Fallback)
+    );
+    assert!(sim.qp_status.contains(&prc::constraints::QpStatus::Solved));
 }

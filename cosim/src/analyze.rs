@@ -18,9 +18,12 @@ use prc::analysis::{
     Bound, C64, ClosedLoop, MarginOptions, Margins, Perturbation, SigmaPoint, frequency_grid,
     margins, sampled_plant,
 };
-use prc::controller::{Controller, ControllerConfig, form_from_code, weighting_from_code};
+use prc::controller::{
+    Controller, ControllerConfig, basis_from_code, form_from_code, weighting_from_code,
+};
 use prc::discretize::DiscreteModel;
 use prc::model::TfModel;
+use prc::mpc::InputBasis;
 use prc::realization::{BlockStateSpace, ccf16};
 
 use crate::figures::{Panel, Series, Style, write_figure};
@@ -45,6 +48,8 @@ struct Pending {
     form: i32,
     weighting: i32,
     exponent: f64,
+    laguerre_a: f64,
+    laguerre_n: i32,
 }
 
 fn parse_f64(name: &str, v: &str) -> Result<f64> {
@@ -99,6 +104,8 @@ impl Setup {
             form: 0,
             weighting: 0,
             exponent: 1.0,
+            laguerre_a: 0.0,
+            laguerre_n: 0,
         };
         for a in set {
             let (lhs, v) = a
@@ -134,6 +141,7 @@ impl Setup {
         }
         p.config.form = form_from_code(p.form)?;
         p.config.weighting = weighting_from_code(p.weighting, p.exponent)?;
+        p.config.basis = basis_from_code(p.laguerre_n, p.laguerre_a)?;
         p.config.validate()?;
         s.config = p.config;
         Ok(s)
@@ -194,6 +202,12 @@ impl Setup {
                 push("weight_exponent", exponent.to_string());
             }
         }
+        if let InputBasis::Laguerre { a, terms } = c.basis {
+            push("laguerre_n", terms.to_string());
+            if a != 0.0 {
+                push("laguerre_a", a.to_string());
+            }
+        }
         for (j, g) in self.pert.gain.iter().enumerate() {
             if *g != 1.0 {
                 out.push(format!("ArmPlant.gain{}={g}", j + 1));
@@ -224,6 +238,8 @@ impl Pending {
             "internal_model" => self.form = parse_i32(name, v)?,
             "observer_weighting" => self.weighting = parse_i32(name, v)?,
             "weight_exponent" => self.exponent = parse_f64(name, v)?,
+            "laguerre_a" => self.laguerre_a = parse_f64(name, v)?,
+            "laguerre_n" => self.laguerre_n = parse_i32(name, v)?,
             "start_at_rest" | "reference_source" | "model_file" => {}
             "u1_min"
             | "u1_max"
@@ -413,11 +429,14 @@ pub fn describe(c: &ControllerConfig) -> String {
             format!("harmonic weighting p = {exponent}")
         }
     };
+    let moves = match c.basis {
+        InputBasis::Pulse => format!("Nc {}", c.nc),
+        InputBasis::Laguerre { a, terms } => format!("Laguerre N {terms}, a {a}"),
+    };
     format!(
-        "Ts {} s, Np {}, Nc {}, rc {}, rob {}, period {} s, K = {} ({form}), {w}",
+        "Ts {} s, Np {}, {moves}, rc {}, rob {}, period {} s, K = {} ({form}), {w}",
         c.ts,
         c.np,
-        c.nc,
         c.rc,
         num(c.rob),
         c.period,

@@ -83,8 +83,13 @@ pub enum Legend {
 
 /// Tick label: up to 4 significant digits without trailing zeros, powers of ten as `1e6`.
 pub fn tick(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return if v == 0.0 { "0".into() } else { format!("{v}") };
+    // Ticks of a linear axis through 0 come out as ±1e-16 and the like.
+    if v.abs() < 1e-12 || !v.is_finite() {
+        return if v.is_finite() {
+            "0".into()
+        } else {
+            format!("{v}")
+        };
     }
     let a = v.abs();
     if !(1e-3..1e5).contains(&a) {
@@ -411,5 +416,6 @@ mod tests {
         assert_eq!(tick(0.05), "0.05");
         assert_eq!(tick(2.5e-5), "2.5e-5");
         assert_eq!(tick(0.0), "0");
+        assert_eq!(tick(-1.11e-16), "0");
     }
 }

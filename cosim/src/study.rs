@@ -22,6 +22,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use prc::analysis::Perturbation;
 use prc::controller::ControllerConfig;
 use prc::internal_model::{InternalModel, InternalModelForm};
+use prc::mpc::InputBasis;
 use prc::observer::ObserverWeighting;
 
 use crate::analyze::{
@@ -460,6 +461,11 @@ impl Study {
             nominal.push((rob, rms, a));
         }
         self.table("paper-nominal", &t)?;
+        let a1 = nominal[1].2.clone();
+        self.fragment(
+            "analyze-table1",
+            format!("\n```text\n$ cosim analyze\n{}```\n", analyze::render(&a1)),
+        );
 
         // Figure 4: gain 0.93, 20 periods.
         let gain = 0.93;
@@ -719,9 +725,9 @@ impl Study {
             let rp = self.run(Sys::Robust, &sp.fmu_settings(), None)?;
             let r20 = [rp.rms(0, 20), rp.rms(1, 20)];
             t.row(vec![
-                format!("closed loop stable, {label}: spectral radius (RMS e in period 20 through the FMUs)"),
+                format!("closed loop stable, {label}: spectral radius (RMS e in period 20 through the FMUs; steady state −S·r)"),
                 "< 1".into(),
-                format!("{:.6} ({})", ap.rho, pair(r20[0], r20[1])),
+                format!("{:.6} ({}; {})", ap.rho, pair(r20[0], r20[1]), steady(&ap)),
                 check(ap.rho < 1.0 && rp.failure.is_none() && r20[0].is_finite()),
             ]);
             self.fragment(&format!("robust-rho-{file}"), format!("{:.6}", ap.rho));
@@ -744,6 +750,10 @@ impl Study {
             ),
         ]);
         self.fragment("robust-gain", gain_interval(&m));
+        self.fragment(
+            "analyze-robust",
+            format!("\n```text\n$ cosim analyze --set internal_model=1 --set harmonics=40 --set observer_weighting=1\n{}```\n", analyze::render(&a)),
+        );
         self.fragment("robust-deadtime", dead_time_ms(&m));
         self.table("robust-check", &t)?;
 
@@ -1011,7 +1021,146 @@ impl Study {
     // ------------------------------------------------------------------ laguerre
 
     fn laguerre(&mut self) -> Result<()> {
-        bail!("the Laguerre study is not implemented yet")
+        // The same number of decision variables per input: Nc pulses or N Laguerre terms.
+        let mut rows: Vec<(String, Setup, &str)> = Vec::new();
+        for n in [2usize, 3, 6] {
+            let mut p = Setup::table1();
+            p.config.nc = n;
+            rows.push((format!("pulse, Nc = {n}"), p.clone(), "Table 1"));
+            for a in [0.5, 0.8] {
+                let mut l = Setup::table1();
+                l.config.basis = InputBasis::Laguerre { a, terms: n };
+                rows.push((format!("Laguerre, N = {n}, a = {a}"), l, "Table 1"));
+            }
+        }
+        for (label, basis) in [
+            ("Np = 60: pulse, Nc = 3", InputBasis::Pulse),
+            (
+                "Np = 60: Laguerre, N = 3, a = 0.8",
+                InputBasis::Laguerre { a: 0.8, terms: 3 },
+            ),
+        ] {
+            let mut l = Setup::table1();
+            l.config.np = 60;
+            l.config.nc = 3;
+            l.config.basis = basis;
+            rows.push((label.to_string(), l, "Table 1"));
+        }
+        for (label, basis) in [
+            ("pulse, Nc = 3", InputBasis::Pulse),
+            (
+                "Laguerre, N = 3, a = 0.5",
+                InputBasis::Laguerre { a: 0.5, terms: 3 },
+            ),
+            (
+                "Laguerre, N = 3, a = 0.8",
+                InputBasis::Laguerre { a: 0.8, terms: 3 },
+            ),
+        ] {
+            let mut r = robust(1.0, 0.0);
+            r.config.nc = 3;
+            r.config.basis = basis;
+            rows.push((label.to_string(), r, "robust"));
+        }
+        let mut t = Table::new(&[
+            "controller",
+            "moves",
+            "decision variables",
+            "RMS e [deg] j1 / j2 (Table 1: period 3; robust: period 20)",
+            "steady state (−S·r)",
+            "ρ",
+            "stable gain factor",
+            "dead-time margin",
+            "peak σmax(S)",
+            "noise gain (H2) j1 / j2",
+            "design [ms]",
+            "step [µs]: unconstrained / rate-limited",
+        ]);
+        for (label, s, base) in &rows {
+            let stop = if *base == "robust" { 400.0 } else { 60.0 };
+            let run = self.run(Sys::Paper, &s.fmu_settings(), Some(stop))?;
+            let a = self.analysis(s, true)?;
+            let period = if *base == "robust" { 20 } else { 3 };
+            let (rms, margins) = match (&run.failure, &a.margins) {
+                (None, Ok(m)) => (
+                    pair(run.rms(0, period), run.rms(1, period)),
+                    (gain_interval(m), dead_time_ms(m)),
+                ),
+                (f, m) => (
+                    f.as_deref()
+                        .unwrap_or("")
+                        .lines()
+                        .last()
+                        .unwrap_or("–")
+                        .to_string(),
+                    (m.as_ref().err().cloned().unwrap_or_default(), "–".into()),
+                ),
+            };
+            let h2 = a.noise_gain.clone().unwrap_or(vec![f64::NAN; 2]);
+            let (t_free, t_lim) = step_times(&s.config)?;
+            let npar = match s.config.basis {
+                InputBasis::Pulse => 2 * s.config.nc,
+                InputBasis::Laguerre { terms, .. } => 2 * terms,
+            };
+            t.row(vec![
+                (*base).into(),
+                label.clone(),
+                npar.to_string(),
+                rms,
+                steady(&a),
+                format!("{:.5}", a.rho),
+                margins.0,
+                margins.1,
+                num(a.peak_s.1),
+                pair(h2[0], h2[1]),
+                format!("{:.1}", a.design_time.as_secs_f64() * 1e3),
+                format!("{t_free:.2} / {t_lim:.2}"),
+            ]);
+        }
+        self.table("laguerre", &t)?;
+
+        // The basis functions: u(k+j) for each decision variable (one input).
+        let mut panels = Vec::new();
+        for a in [0.0, 0.5, 0.8] {
+            let basis = InputBasis::Laguerre { a, terms: 3 };
+            let series = (0..3)
+                .map(|c| {
+                    Series::new(
+                        if c == 0 {
+                            "ζ₀ = first move ũ(k)".to_string()
+                        } else {
+                            format!("ζ{}", ["₀", "₁", "₂"][c])
+                        },
+                        c,
+                        Style::Solid,
+                        (0..20)
+                            .map(|j| (j as f64, basis.input_map(j, 1, 3)[(0, c)]))
+                            .collect(),
+                    )
+                })
+                .collect();
+            panels.push(Panel {
+                title: if a == 0.0 {
+                    "a = 0: the pulse basis (Nc = 3)".into()
+                } else {
+                    format!("Laguerre, N = 3, a = {a}")
+                },
+                xlabel: "j (samples ahead)".into(),
+                ylabel: "ũ(k+j) per unit parameter".into(),
+                x_range: Some((0.0, 19.0)),
+                series,
+                ..Panel::default()
+            });
+        }
+        let path = self.figure("laguerre-basis.png");
+        write_figure(
+            &path,
+            "Future-move parameterizations over the prediction horizon Np = 20 (first decision variable = first move)",
+            &panels,
+            3,
+            (470, 360),
+        )?;
+        Ok(())
     }
 
     fn finish(&mut self) -> Result<()> {
@@ -1052,6 +1201,52 @@ impl Study {
         }
         Ok(())
     }
+}
+
+/// Mean time per `Controller::step` [µs] over 3 periods of the nominal loop, unconstrained
+/// and with rate limits |Δu| ≤ 2 (QP when binding); the best of 3 repetitions.
+fn step_times(cfg: &ControllerConfig) -> Result<(f64, f64)> {
+    let ss = prc::realization::ccf16(&prc::model::TfModel::arm())?;
+    let dm = prc::discretize::DiscreteModel::new(&ss, cfg.ts)?;
+    let plant = prc::closed_loop::DiscretePlant::new(dm.am.clone(), dm.bm.clone(), dm.cm.clone());
+    let r0 = prc::trajectory::pick_and_place(0, cfg.ts, cfg.period);
+    let x0 = plant
+        .at_rest_state(&r0)
+        .ok_or_else(|| anyhow!("no rest state"))?;
+    let mut times = [f64::INFINITY; 2];
+    for (i, limits) in [
+        prc::constraints::Limits::none(),
+        prc::constraints::Limits {
+            du_max: vec![2.0, 2.0],
+            ..prc::constraints::Limits::none()
+        },
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let c = ControllerConfig {
+            limits,
+            ..cfg.clone()
+        };
+        let ctrl0 = prc::controller::Controller::design(c, &dm.am, &dm.bm, &dm.cm, &r0)?;
+        for _ in 0..3 {
+            let mut ctrl = ctrl0.clone();
+            let mut x = x0.clone();
+            let mut spent = Duration::ZERO;
+            let steps = 3 * P;
+            for k in 0..steps as u64 {
+                let y = &plant.c * &x;
+                let r = prc::trajectory::pick_and_place(k, cfg.ts, cfg.period);
+                let u = nalgebra::DVector::from_column_slice(ctrl.u());
+                let t = Instant::now();
+                ctrl.step(y.as_slice(), &r)?;
+                spent += t.elapsed();
+                x = &plant.a * &x + &plant.b * u;
+            }
+            times[i] = times[i].min(spent.as_secs_f64() * 1e6 / steps as f64);
+        }
+    }
+    Ok((times[0], times[1]))
 }
 
 fn steady(a: &Analysis) -> String {

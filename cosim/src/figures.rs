@@ -179,6 +179,8 @@ fn save_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> {
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
+    enc.set_compression(png::Compression::Best);
+    enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
     let mut w = enc
         .write_header()
         .with_context(|| format!("cannot write {}", path.display()))?;

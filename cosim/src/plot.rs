@@ -216,6 +216,9 @@ pub fn write_png(
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
+    // Plots are a few flat colours: adaptive filtering + best deflate make them ~10x smaller.
+    enc.set_compression(png::Compression::Best);
+    enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
     let mut w = enc
         .write_header()
         .with_context(|| format!("cannot write {}", path.display()))?;

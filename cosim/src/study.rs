@@ -345,8 +345,53 @@ impl Study {
         Ok(run)
     }
 
+    /// Computes the full analyses (with margins) of `setups` that are not cached yet, in
+    /// parallel on the available cores (each is independent and single-threaded).
+    fn prefetch(&mut self, setups: &[Setup]) {
+        let mut todo: Vec<&Setup> = Vec::new();
+        for s in setups {
+            let k = format!("{}|true", analysis_key(s));
+            if !self.analyses.contains_key(&k)
+                && !todo.iter().any(|t| analysis_key(t) == analysis_key(s))
+            {
+                todo.push(s);
+            }
+        }
+        // Largest first, so that the interleaved split balances.
+        todo.sort_by_key(|s| std::cmp::Reverse(s.config.harmonics));
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(todo.len())
+            .max(1);
+        let results: Vec<(String, Analysis)> = std::thread::scope(|sc| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    let todo = &todo;
+                    sc.spawn(move || {
+                        todo.iter()
+                            .skip(t)
+                            .step_by(threads)
+                            .filter_map(|s| {
+                                analyze::analyze(s, &AnalyzeOptions::default())
+                                    .ok()
+                                    .map(|a| (analysis_key(s), a))
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .flat_map(|h| h.join().unwrap_or_default())
+                .collect()
+        });
+        for (k, a) in results {
+            self.analyses.insert(format!("{k}|true"), Rc::new(a));
+        }
+    }
+
     fn analysis(&mut self, setup: &Setup, margins: bool) -> Result<Rc<Analysis>> {
-        let base = format!("{:?}|{:?}|{}", setup.config, setup.pert, setup.noise_std);
+        let base = analysis_key(setup);
         if let Some(a) = self.analyses.get(&format!("{base}|true")) {
             return Ok(a.clone());
         }
@@ -401,6 +446,7 @@ impl Study {
 
     fn paper(&mut self) -> Result<()> {
         let robs = [1e3, 1e4, 1e5];
+        self.prefetch(&robs.map(|rob| table1(rob, 1.0)));
         // Figures 2 and 3 (nominal plant, 3 periods) and the nominal table.
         let mut t = Table::new(&[
             "rob",
@@ -698,6 +744,13 @@ impl Study {
         if let Some(f) = &run.failure {
             bail!("robust run failed: {f}");
         }
+        let mut pre = vec![s.clone(), Setup::table1()];
+        for (_, f) in &tuning_variants() {
+            let mut v = robust(1.0, 0.0);
+            f(&mut v.config);
+            pre.push(v);
+        }
+        self.prefetch(&pre);
         let a = self.analysis(&s, true)?;
         let m = a.margins.clone().map_err(|e| anyhow!("{e}"))?;
         let rms20 = [run.rms(0, 20), run.rms(1, 20)];
@@ -794,6 +847,37 @@ impl Study {
         }
         self.table("robust-compare", &t)?;
 
+        // Tuning: one parameter at a time around the robust configuration (analysis only).
+        let variants = tuning_variants();
+        let mut t = Table::new(&[
+            "variant of the robust mode",
+            "ρ",
+            "slowest time constant [periods]",
+            "steady state (−S·r) [deg] j1 / j2",
+            "stable gain factor",
+            "dead-time margin",
+            "peak σmax(S)",
+            "noise gain (H2) j1 / j2",
+        ]);
+        for (label, f) in &variants {
+            let mut v = robust(1.0, 0.0);
+            f(&mut v.config);
+            let av = self.analysis(&v, true)?;
+            let mv = av.margins.clone().map_err(|e| anyhow!("{e}"))?;
+            let h2 = av.noise_gain.clone().unwrap_or_default();
+            t.row(vec![
+                (*label).to_string(),
+                format!("{:.6}", av.rho),
+                format!("{:.0}", 1.0 / (-(av.rho.ln()) * P as f64)),
+                steady(&av),
+                gain_interval(&mv),
+                dead_time_ms(&mv),
+                num(av.peak_s.1),
+                pair(h2[0], h2[1]),
+            ]);
+        }
+        self.table("tuning", &t)?;
+
         let mut sys = run.sys.clone();
         sys.name =
             "Robust configuration (modal K = 40, harmonic weighting), nominal arm, 20th period"
@@ -849,6 +933,7 @@ impl Study {
             configs.push((format!("modal K = {k}, Qob = I"), modal(k)));
         }
         configs.push(("robust (modal K = 40, harmonic w)".into(), robust(1.0, 0.0)));
+        self.prefetch(&configs.iter().map(|(_, s)| s.clone()).collect::<Vec<_>>());
         let mut t = Table::new(&[
             "design",
             "observer states",
@@ -1076,6 +1161,7 @@ impl Study {
             "design [ms]",
             "step [µs]: unconstrained / rate-limited",
         ]);
+        self.prefetch(&rows.iter().map(|(_, s, _)| s.clone()).collect::<Vec<_>>());
         for (label, s, base) in &rows {
             let stop = if *base == "robust" { 400.0 } else { 60.0 };
             let run = self.run(Sys::Paper, &s.fmu_settings(), Some(stop))?;
@@ -1203,6 +1289,31 @@ impl Study {
     }
 }
 
+type Tweak = Box<dyn Fn(&mut ControllerConfig)>;
+
+/// One parameter at a time around the robust configuration (the tuning table).
+fn tuning_variants() -> Vec<(&'static str, Tweak)> {
+    vec![
+        (
+            "as recommended (K = 40, p = 1, rob = 1e4, rc = 0.1)",
+            Box::new(|_| {}),
+        ),
+        ("rob = 1e3", Box::new(|c| c.rob = 1e3)),
+        ("rob = 1e5", Box::new(|c| c.rob = 1e5)),
+        (
+            "weight_exponent p = 0",
+            Box::new(|c| c.weighting = ObserverWeighting::Harmonic { exponent: 0.0 }),
+        ),
+        (
+            "weight_exponent p = 2",
+            Box::new(|c| c.weighting = ObserverWeighting::Harmonic { exponent: 2.0 }),
+        ),
+        ("harmonics K = 20", Box::new(|c| c.harmonics = 20)),
+        ("harmonics K = 60", Box::new(|c| c.harmonics = 60)),
+        ("rc = 1", Box::new(|c| c.rc = 1.0)),
+    ]
+}
+
 /// Mean time per `Controller::step` [µs] over 3 periods of the nominal loop, unconstrained
 /// and with rate limits |Δu| ≤ 2 (QP when binding); the best of 3 repetitions.
 fn step_times(cfg: &ControllerConfig) -> Result<(f64, f64)> {
@@ -1247,6 +1358,10 @@ fn step_times(cfg: &ControllerConfig) -> Result<(f64, f64)> {
         }
     }
     Ok((times[0], times[1]))
+}
+
+fn analysis_key(s: &Setup) -> String {
+    format!("{:?}|{:?}|{}", s.config, s.pert, s.noise_std)
 }
 
 fn steady(a: &Analysis) -> String {

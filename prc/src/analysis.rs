@@ -601,32 +601,39 @@ impl Bound {
     }
 }
 
-/// Scan ranges and resolution of [`margins`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Scan points and resolution of [`margins`].
+#[derive(Debug, Clone, PartialEq)]
 pub struct MarginOptions {
-    /// Smallest uniform gain factor scanned (down from 1).
-    pub gain_min: f64,
-    /// Largest uniform gain factor scanned (up from 1).
-    pub gain_max: f64,
-    /// Factor between scan points of the gain.
-    pub gain_step: f64,
-    /// Largest dead time scanned [s].
-    pub dead_time_max: f64,
-    /// Scan step of the dead time [s]; `None` = Ts/16.
-    pub dead_time_step: Option<f64>,
+    /// Uniform gain factors scanned downwards from 1, decreasing.
+    pub gains_down: Vec<f64>,
+    /// Uniform gain factors scanned upwards from 1, increasing.
+    pub gains_up: Vec<f64>,
+    /// Dead times [s] scanned upwards from 0, increasing.
+    pub dead_times: Vec<f64>,
     /// Relative resolution of the bisection.
     pub rel_tol: f64,
 }
 
 impl Default for MarginOptions {
+    /// Fine near the nominal point, coarser away from it: gains 0.99 … 0.01 and
+    /// 1.01 … 100, dead times 0.5 ms … 1 s; bisection to a relative 1e-4.
     fn default() -> Self {
         Self {
-            gain_min: 1e-2,
-            gain_max: 100.0,
-            gain_step: 1.25,
-            dead_time_max: 1.0,
-            dead_time_step: None,
-            rel_tol: 1e-5,
+            gains_down: vec![
+                0.99, 0.97, 0.95, 0.9, 0.8, 0.7, 0.5, 0.3, 0.2, 0.1, 0.05, 0.02, 0.01,
+            ],
+            gains_up: vec![
+                1.01, 1.03, 1.05, 1.1, 1.2, 1.3, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0, 5.0, 7.5, 10.0,
+                20.0, 50.0, 100.0,
+            ],
+            dead_times: [
+                0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 15.0, 20.0, 30.0, 40.0, 50.0, 60.0, 75.0,
+                90.0, 105.0, 120.0, 140.0, 160.0, 200.0, 250.0, 300.0, 400.0, 500.0, 700.0, 1000.0,
+            ]
+            .iter()
+            .map(|ms| ms * 1e-3)
+            .collect(),
+            rel_tol: 1e-4,
         }
     }
 }
@@ -661,9 +668,9 @@ pub fn loop_spectral_radius(
 /// loop ([`sampled_plant`]): the interval [gain_low, gain_high] of a uniform factor g on
 /// the base gains (at the base dead time) containing g = 1 on which the loop is stable,
 /// and the largest input dead time τ (at the base gains) such that the loop is stable for
-/// every dead time in [0, τ). The scan (gain factor steps of `gain_step`, dead-time steps
-/// of `dead_time_step`) finds the first loss of stability seen from the base point; a
-/// window of instability narrower than a scan step can be missed.
+/// every dead time in [0, τ). The scan over the points of `opts` finds the first loss of
+/// stability seen from the base point, which is then bisected; a window of instability
+/// narrower than a scan step can be missed.
 pub fn margins(
     ctrl: &Controller,
     model: &BlockStateSpace,
@@ -700,40 +707,30 @@ pub fn margins(
         Ok(0.5 * (s + u))
     };
     let tau0 = base.dead_time;
-    let mut scan_gain = |up: bool| -> Result<Bound, AnalysisError> {
-        let limit = if up { opts.gain_max } else { opts.gain_min };
+    let mut scan_gain = |points: &[f64]| -> Result<Bound, AnalysisError> {
         let mut s = 1.0;
-        loop {
-            let next = if up {
-                (s * opts.gain_step).min(limit)
-            } else {
-                (s / opts.gain_step).max(limit)
-            };
+        for &next in points {
             if rho(next, tau0)? >= 1.0 {
                 let mut f = |g: f64| rho(g, tau0);
                 return Ok(Bound::At(bisect(&mut f, s, next)?));
             }
-            if next == limit {
-                return Ok(Bound::Beyond(limit));
-            }
             s = next;
         }
+        Ok(Bound::Beyond(s))
     };
-    let gain_low = scan_gain(false)?;
-    let gain_high = scan_gain(true)?;
-    let step = opts.dead_time_step.unwrap_or(ctrl.config().ts / 16.0);
+    let gain_low = scan_gain(&opts.gains_down)?;
+    let gain_high = scan_gain(&opts.gains_up)?;
     let mut s = 0.0;
-    let dead_time = loop {
-        let next = (s + step).min(opts.dead_time_max);
+    let mut dead_time = Bound::Beyond(0.0);
+    for &next in &opts.dead_times {
         if rho(1.0, next)? >= 1.0 {
             let mut f = |tau: f64| rho(1.0, tau);
-            break Bound::At(bisect(&mut f, s, next)?);
-        }
-        if next >= opts.dead_time_max {
-            break Bound::Beyond(opts.dead_time_max);
+            dead_time = Bound::At(bisect(&mut f, s, next)?);
+            break;
         }
         s = next;
-    };
+        dead_time = Bound::Beyond(s);
+    }
     Ok(Margins {
         rho: rho0,
         gain_low,

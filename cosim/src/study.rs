@@ -170,15 +170,25 @@ impl Table {
     }
 
     fn markdown(&self) -> String {
+        // A `|` inside a cell ("max |e|") must be escaped, or it splits the cell.
+        let cell = |c: &String| c.replace('|', "\\|");
         let mut s = String::new();
-        let _ = writeln!(s, "| {} |", self.head.join(" | "));
+        let _ = writeln!(
+            s,
+            "| {} |",
+            self.head.iter().map(cell).collect::<Vec<_>>().join(" | ")
+        );
         let _ = writeln!(
             s,
             "|{}",
             self.head.iter().map(|_| "---|").collect::<String>()
         );
         for r in &self.rows {
-            let _ = writeln!(s, "| {} |", r.join(" | "));
+            let _ = writeln!(
+                s,
+                "| {} |",
+                r.iter().map(cell).collect::<Vec<_>>().join(" | ")
+            );
         }
         s
     }
@@ -385,7 +395,15 @@ impl Study {
                 .flat_map(|h| h.join().unwrap_or_default())
                 .collect()
         });
-        for (k, a) in results {
+        for (k, mut a) in results {
+            // The design time measured while another analysis ran on the other core is
+            // inflated: measure it again alone (best of two).
+            if let Some(t) = (0..2)
+                .filter_map(|_| analyze::design(&a.setup).ok().map(|d| d.2))
+                .min()
+            {
+                a.design_time = t;
+            }
             self.analyses.insert(format!("{k}|true"), Rc::new(a));
         }
     }

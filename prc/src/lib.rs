@@ -7,6 +7,7 @@
 
 pub mod analysis;
 pub mod augmented;
+mod blockmv;
 pub mod closed_loop;
 pub mod constraints;
 pub mod controller;

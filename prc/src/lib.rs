@@ -5,6 +5,7 @@
 //! controller side (`internal_model` → `augmented` → `dare` → `observer`, `mpc`,
 //! `constraints`, `controller`) and the built-in reference (`trajectory`).
 
+pub mod analysis;
 pub mod augmented;
 mod blockmv;
 pub mod closed_loop;

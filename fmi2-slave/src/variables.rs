@@ -296,6 +296,27 @@ pub struct Unit {
     pub base: Option<BaseUnit>,
 }
 
+impl Unit {
+    /// Degree (angle), 1 deg = π/180 rad.
+    pub const DEGREE: Unit = Unit {
+        name: "deg",
+        base: Some(BaseUnit {
+            s: 0,
+            rad: 1,
+            factor: std::f64::consts::PI / 180.0,
+        }),
+    };
+    /// Second.
+    pub const SECOND: Unit = Unit {
+        name: "s",
+        base: Some(BaseUnit {
+            s: 1,
+            rad: 0,
+            factor: 1.0,
+        }),
+    };
+}
+
 /// The `<BaseUnit>` of a unit, restricted to what this project needs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BaseUnit {

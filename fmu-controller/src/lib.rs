@@ -7,8 +7,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use fmi2_slave::{
-    BaseUnit, Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Resources, Start,
-    StateError, StateReader, StateWriter, StepError, Unit, Values, Variability, Variable,
+    Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Resources, Start, StateError,
+    StateReader, StateWriter, StepError, Unit, Values, Variability, Variable,
 };
 use prc::constraints::{Limits, QpStatus};
 use prc::controller::{
@@ -325,24 +325,7 @@ static VARIABLES: [Variable; 40] = [
         ),
 ];
 
-static UNITS: [Unit; 2] = [
-    Unit {
-        name: "deg",
-        base: Some(BaseUnit {
-            s: 0,
-            rad: 1,
-            factor: std::f64::consts::PI / 180.0,
-        }),
-    },
-    Unit {
-        name: "s",
-        base: Some(BaseUnit {
-            s: 1,
-            rad: 0,
-            factor: 1.0,
-        }),
-    },
-];
+static UNITS: [Unit; 2] = [Unit::DEGREE, Unit::SECOND];
 
 static INFO: ModelInfo = ModelInfo {
     model_name: "PredictiveRepetitiveController",

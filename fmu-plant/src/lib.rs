@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use fmi2_slave::{
-    BaseUnit, Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Start, StateError,
+    Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Start, StateError,
     StateReader, StateWriter, StepError, Unit, Values, Variability, Variable,
 };
 use prc::model::TfModel;
@@ -96,24 +96,7 @@ static VARIABLES: [Variable; 13] = [
         .describe("Seed of the noise generator (same seed and steps give the same noise)"),
 ];
 
-static UNITS: [Unit; 2] = [
-    Unit {
-        name: "deg",
-        base: Some(BaseUnit {
-            s: 0,
-            rad: 1,
-            factor: std::f64::consts::PI / 180.0,
-        }),
-    },
-    Unit {
-        name: "s",
-        base: Some(BaseUnit {
-            s: 1,
-            rad: 0,
-            factor: 1.0,
-        }),
-    },
-];
+static UNITS: [Unit; 2] = [Unit::DEGREE, Unit::SECOND];
 
 static INFO: ModelInfo = ModelInfo {
     model_name: "ArmPlant",

@@ -167,7 +167,7 @@ fn constrained(c: &mut Criterion) {
 }
 
 fn robust_k40(c: &mut Criterion) {
-    let mut ctrl = common::design_from_scratch(&common::robust());
+    let mut ctrl = common::design_from_scratch(&ControllerConfig::robust());
     let rec = common::record(&mut ctrl, 400);
     let rec = fast(c, "controller_step/robust_k40", &mut ctrl, &rec).rec;
     dense(c, "controller_step/robust_k40", &mut ctrl, rec);

@@ -22,10 +22,18 @@ fn design(c: &mut Criterion) {
     });
     g.measurement_time(Duration::from_secs(4));
     g.bench_function("k20_modal", |b| {
-        b.iter(|| black_box(common::design_from_scratch(black_box(&common::modal(20)))))
+        b.iter(|| {
+            black_box(common::design_from_scratch(black_box(
+                &ControllerConfig::modal(20),
+            )))
+        })
     });
     g.bench_function("k40_robust", |b| {
-        b.iter(|| black_box(common::design_from_scratch(black_box(&common::robust()))))
+        b.iter(|| {
+            black_box(common::design_from_scratch(black_box(
+                &ControllerConfig::robust(),
+            )))
+        })
     });
     g.finish();
 }

@@ -39,7 +39,7 @@ fn main() {
             limits: common::limits_80(true),
             ..ControllerConfig::default()
         },
-        "robust" => common::robust(),
+        "robust" => prc::controller::ControllerConfig::robust(),
         "ylim" => ControllerConfig {
             limits: prc::constraints::Limits {
                 y_min: vec![-39.0, -44.0],
@@ -48,7 +48,7 @@ fn main() {
             },
             ..ControllerConfig::default()
         },
-        "design_k20" => common::modal(20),
+        "design_k20" => prc::controller::ControllerConfig::modal(20),
         other => panic!("unknown case {other}"),
     };
     let hash = args.get(3).is_some_and(|s| s == "hash");

@@ -94,6 +94,24 @@ impl Default for ControllerConfig {
 }
 
 impl ControllerConfig {
+    /// Table 1 with the modal internal model of `harmonics` harmonics (SPEC §3).
+    pub fn modal(harmonics: usize) -> Self {
+        Self {
+            form: InternalModelForm::Modal,
+            harmonics,
+            ..Self::default()
+        }
+    }
+
+    /// The recommended robust configuration of SPEC §7: modal internal model with
+    /// K = 40, harmonic observer weighting with p = 1, rob 1e4, Np 20, Nc 6, rc 0.1.
+    pub fn robust() -> Self {
+        Self {
+            weighting: ObserverWeighting::Harmonic { exponent: 1.0 },
+            ..Self::modal(40)
+        }
+    }
+
     /// Checks every parameter (SPEC §5): Ts > 0 finite; Np ≥ 1; 1 ≤ Nc ≤ Np; rc > 0 and
     /// rob > 0 finite; period/Ts a whole number N ≥ 3 (relative tolerance 1e-9);
     /// harmonics ≥ 1 with 2K+1 < N; harmonic weighting only with the modal form and a

@@ -13,9 +13,7 @@ use prc::analysis::{
 };
 use prc::closed_loop::{DiscretePlant, simulate, spectral_radius};
 use prc::controller::{Controller, ControllerConfig};
-use prc::internal_model::InternalModelForm;
 use prc::mpc::InputBasis;
-use prc::observer::ObserverWeighting;
 use prc::plant::{Plant, PlantParams};
 use prc::realization::{BlockStateSpace, ccf16};
 
@@ -29,21 +27,6 @@ fn table1(rob: f64) -> ControllerConfig {
     ControllerConfig {
         rob,
         ..ControllerConfig::default()
-    }
-}
-
-fn modal(k: usize) -> ControllerConfig {
-    ControllerConfig {
-        form: InternalModelForm::Modal,
-        harmonics: k,
-        ..ControllerConfig::default()
-    }
-}
-
-fn robust() -> ControllerConfig {
-    ControllerConfig {
-        weighting: ObserverWeighting::Harmonic { exponent: 1.0 },
-        ..modal(40)
     }
 }
 
@@ -94,9 +77,14 @@ fn sensitivity_vanishes_at_the_embedded_harmonics() {
     for (name, cfg, gain, tau) in [
         ("Table 1", table1(1e4), 1.0, 0.0),
         ("Table 1, gain 1.03, 2 ms", table1(1e4), 1.03, 0.002),
-        ("modal K = 10", modal(10), 1.0, 0.0),
-        ("robust", robust(), 1.0, 0.0),
-        ("robust, gain 2, 80 ms", robust(), 2.0, 0.08),
+        ("modal K = 10", ControllerConfig::modal(10), 1.0, 0.0),
+        ("robust", ControllerConfig::robust(), 1.0, 0.0),
+        (
+            "robust, gain 2, 80 ms",
+            ControllerConfig::robust(),
+            2.0,
+            0.08,
+        ),
     ] {
         let k = cfg.harmonics;
         let c = design(cfg);
@@ -162,7 +150,7 @@ fn s_and_t_match_the_loop_transfer_functions() {
 
 #[test]
 fn periodic_error_from_s_equals_the_time_domain_steady_state() {
-    for (cfg, periods) in [(table1(1e4), 4), (modal(10), 40)] {
+    for (cfg, periods) in [(table1(1e4), 4), (ControllerConfig::modal(10), 40)] {
         let mut c = design(cfg);
         let (plant, cl) = closed_loop(&c, 1.0, 0.0);
         let r: Vec<Vec<f64>> = (0..N as u64)
@@ -196,7 +184,7 @@ fn periodic_error_from_s_equals_the_time_domain_steady_state() {
 fn robust_configuration_margins() {
     // Issue 7 item 2 / SPEC §7: stable for uniform input gains 0.3 and 3 and for an input
     // dead time of 0.1 s.
-    let c = design(robust());
+    let c = design(ControllerConfig::robust());
     let m = model();
     for (g, tau) in [(0.3, 0.0), (3.0, 0.0), (1.0, 0.1)] {
         let rho = loop_spectral_radius(&c, &m, &Perturbation::uniform(2, g, tau)).unwrap();
@@ -282,7 +270,7 @@ fn exact_dead_time_model_matches_the_plant_simulator() {
 fn spectral_radius_is_reliable_for_the_250_state_loop() {
     // Plant = model: the separation principle gives the loop's eigenvalues as those of
     // Am − Bm K and Ao − Kob Co; balancing + real Schur on the 250-state loop must agree.
-    let c = design(robust());
+    let c = design(ControllerConfig::robust());
     let arm = common::arm(0.05);
     let (_, cl) = closed_loop(&c, 1.0, 0.0);
     assert_eq!(cl.n_states(), 250);

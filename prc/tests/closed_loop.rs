@@ -10,25 +10,8 @@ use nalgebra::DVector;
 use prc::closed_loop::{DiscretePlant, closed_loop_matrix, simulate, spectral_radius};
 use prc::constraints::{Limits, QpStatus};
 use prc::controller::{Controller, ControllerConfig};
-use prc::internal_model::InternalModelForm;
-use prc::observer::ObserverWeighting;
 
 const N: usize = 400;
-
-fn modal(k: usize) -> ControllerConfig {
-    ControllerConfig {
-        form: InternalModelForm::Modal,
-        harmonics: k,
-        ..ControllerConfig::default()
-    }
-}
-
-fn robust() -> ControllerConfig {
-    ControllerConfig {
-        weighting: ObserverWeighting::Harmonic { exponent: 1.0 },
-        ..modal(40)
-    }
-}
 
 fn nominal(tp: &common::TestPlant) -> DiscretePlant {
     DiscretePlant::new(tp.am.clone(), tp.bm.clone(), tp.cm.clone())
@@ -39,7 +22,7 @@ fn observer_and_loop_are_stable_over_rob() {
     let rnd = common::random_plant(7, 0.05);
     let arm = common::arm(0.05);
     for (name, tp) in [("random", &rnd), ("arm", &arm)] {
-        for base in [ControllerConfig::default(), modal(2)] {
+        for base in [ControllerConfig::default(), ControllerConfig::modal(2)] {
             for rob in [1e3, 1e4, 1e5] {
                 let cfg = ControllerConfig {
                     rob,
@@ -125,7 +108,7 @@ fn periodic_disturbance_and_reference_in_d_are_rejected() {
         &rnd,
         ControllerConfig {
             start_at_rest: false,
-            ..modal(2)
+            ..ControllerConfig::modal(2)
         },
         120,
         &[1, 2],
@@ -169,7 +152,12 @@ fn arm_pick_and_place_matches_spec_figures() {
     let x0 = plant.at_rest_state(&r0).unwrap();
     for (cfg, periods, lo, hi) in [
         (ControllerConfig::default(), 3, [0.17, 0.27], [0.20, 0.30]),
-        (robust(), 21, [0.004, 0.006], [0.006, 0.009]),
+        (
+            ControllerConfig::robust(),
+            21,
+            [0.004, 0.006],
+            [0.006, 0.009],
+        ),
     ] {
         let mut c = Controller::design(cfg, &arm.am, &arm.bm, &arm.cm, &r0).unwrap();
         let sim = simulate(&mut c, &plant, &x0, &pick_and_place, None, periods * N).unwrap();
@@ -204,7 +192,14 @@ fn input_gain_robustness_matches_spec() {
     .unwrap();
     assert!(rho(&t1, 0.94) < 1.0 && rho(&t1, 1.06) < 1.0);
     assert!(rho(&t1, 0.92) > 1.0 && rho(&t1, 1.08) > 1.0);
-    let rb = Controller::design(robust(), &arm.am, &arm.bm, &arm.cm, &[0.0; 2]).unwrap();
+    let rb = Controller::design(
+        ControllerConfig::robust(),
+        &arm.am,
+        &arm.bm,
+        &arm.cm,
+        &[0.0; 2],
+    )
+    .unwrap();
     assert!(rho(&rb, 0.3) < 1.0 && rho(&rb, 3.0) < 1.0);
     assert!(rho(&rb, 3.5) > 1.0);
 }

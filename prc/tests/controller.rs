@@ -16,21 +16,6 @@ use prc::observer::ObserverWeighting;
 
 const R0: [f64; 2] = [-40.019487185716294, 95.07413519068092];
 
-fn modal(k: usize) -> ControllerConfig {
-    ControllerConfig {
-        form: InternalModelForm::Modal,
-        harmonics: k,
-        ..ControllerConfig::default()
-    }
-}
-
-fn robust() -> ControllerConfig {
-    ControllerConfig {
-        weighting: ObserverWeighting::Harmonic { exponent: 1.0 },
-        ..modal(40)
-    }
-}
-
 #[test]
 fn default_is_table_1() {
     let c = ControllerConfig::default();
@@ -130,7 +115,7 @@ fn validation_names_parameter_and_range() {
         (
             ControllerConfig {
                 weighting: ObserverWeighting::Harmonic { exponent: f64::NAN },
-                ..modal(2)
+                ..ControllerConfig::modal(2)
             },
             "weight_exponent",
         ),
@@ -300,7 +285,11 @@ fn fast_observer_step_equals_dense_formula() {
     let arm = common::arm(0.05);
     let rnd = common::random_plant(7, 0.05);
     for (plant, scale) in [(&arm, 50.0), (&rnd, 1.0)] {
-        for cfg in [ControllerConfig::default(), modal(2), robust()] {
+        for cfg in [
+            ControllerConfig::default(),
+            ControllerConfig::modal(2),
+            ControllerConfig::robust(),
+        ] {
             let mut c = Controller::design(cfg.clone(), &plant.am, &plant.bm, &plant.cm, &[0.0; 2])
                 .unwrap();
             let mut rng = Rng(17);
@@ -370,7 +359,11 @@ fn timing_and_move_law() {
 fn at_rest_start_is_an_equilibrium() {
     let arm = common::arm(0.05);
     let plant = DiscretePlant::new(arm.am.clone(), arm.bm.clone(), arm.cm.clone());
-    for cfg in [ControllerConfig::default(), modal(2), robust()] {
+    for cfg in [
+        ControllerConfig::default(),
+        ControllerConfig::modal(2),
+        ControllerConfig::robust(),
+    ] {
         let mut c = Controller::design(cfg.clone(), &arm.am, &arm.bm, &arm.cm, &R0).unwrap();
         // u* = Gm(1)⁻¹ r(0); the nominal arm has Gm(1) = I to rounding, so u* = r(0).
         for i in 0..2 {
@@ -467,7 +460,8 @@ fn snapshot_restore_reproduces_the_run() {
     let back: prc::controller::ControllerState = toml::from_str(&text).unwrap();
     assert_eq!(back, snap);
     // A snapshot of another design is refused.
-    let mut other = Controller::design(modal(3), &arm.am, &arm.bm, &arm.cm, &R0).unwrap();
+    let mut other =
+        Controller::design(ControllerConfig::modal(3), &arm.am, &arm.bm, &arm.cm, &R0).unwrap();
     assert!(matches!(
         other.restore(&snap),
         Err(StepError::Dimensions { what: "z_hat", .. })
@@ -523,7 +517,7 @@ fn design_figures_of_the_arm() {
         Controller::design(ControllerConfig::default(), &arm.am, &arm.bm, &arm.cm, &R0).unwrap();
     assert_eq!(c.ao().nrows(), 54);
     assert!(c.dare_iterations() <= 15 && c.dare_residual() <= 1e-8);
-    let c = Controller::design(robust(), &arm.am, &arm.bm, &arm.cm, &R0).unwrap();
+    let c = Controller::design(ControllerConfig::robust(), &arm.am, &arm.bm, &arm.cm, &R0).unwrap();
     assert_eq!(c.ao().nrows(), 206);
     assert!(c.dare_iterations() <= 25 && c.dare_residual() <= 1e-8);
     assert_eq!(c.observer().q.rows(0, 44).amax(), 0.0);

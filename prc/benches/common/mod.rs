@@ -9,9 +9,7 @@ use nalgebra::{DMatrix, DVector};
 use prc::constraints::{Limits, QpStatus};
 use prc::controller::{Controller, ControllerConfig, ControllerState};
 use prc::discretize::DiscreteModel;
-use prc::internal_model::InternalModelForm;
 use prc::model::TfModel;
-use prc::observer::ObserverWeighting;
 use prc::realization::ccf16;
 
 /// Ts of Table 1.
@@ -56,25 +54,6 @@ pub fn design_from_scratch(cfg: &ControllerConfig) -> Controller {
         &reference(0),
     )
     .expect("design")
-}
-
-/// Modal internal model with K harmonics, paper weighting.
-pub fn modal(k: usize) -> ControllerConfig {
-    ControllerConfig {
-        form: InternalModelForm::Modal,
-        harmonics: k,
-        ..ControllerConfig::default()
-    }
-}
-
-/// The robust configuration of SPEC §7 (modal, K = 40, harmonic weighting, 206 states).
-pub fn robust() -> ControllerConfig {
-    ControllerConfig {
-        form: InternalModelForm::Modal,
-        harmonics: 40,
-        weighting: ObserverWeighting::Harmonic { exponent: 1.0 },
-        ..ControllerConfig::default()
-    }
 }
 
 /// A recorded closed loop (nominal arm = design model, pick-and-place reference): the

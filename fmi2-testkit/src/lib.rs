@@ -11,6 +11,8 @@ use std::ffi::{CStr, c_char, c_int, c_void};
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
+pub mod alloc;
+
 pub use fmi2_slave::ffi::*;
 
 /// One message received by the logger.

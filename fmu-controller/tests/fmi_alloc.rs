@@ -5,11 +5,9 @@
 //! [`QP_BYTES`] bytes per step that solves a QP (the measured figures are printed, see
 //! `--nocapture`). The math-level check is `prc/tests/alloc.rs`.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use fmi2_slave::Model;
 use fmi2_testkit::Recorder;
+use fmi2_testkit::alloc::counters;
 use fmi2_testkit::slave::Slave;
 use prccontroller::{PrcController, vr};
 
@@ -19,49 +17,8 @@ const QP_ALLOCS: usize = 1;
 /// Bound on the bytes allocated by one step that solves a QP.
 const QP_BYTES: usize = 512;
 
-/// Counts the current thread's allocations (the harness's threads cannot disturb it).
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-    static BYTES: Cell<usize> = const { Cell::new(0) };
-}
-
-fn bump(bytes: usize) {
-    // `try_with`: allocations during thread teardown must not panic.
-    let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-    let _ = BYTES.try_with(|c| c.set(c.get() + bytes));
-}
-
-// SAFETY: forwards to the system allocator; the counters have no effect on the memory.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        bump(layout.size());
-        // SAFETY: forwarded contract.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        bump(layout.size());
-        // SAFETY: forwarded contract.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        bump(new_size);
-        // SAFETY: forwarded contract.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded contract.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn counters() -> (usize, usize) {
-    (COUNT.with(Cell::get), BYTES.with(Cell::get))
-}
+static GLOBAL: fmi2_testkit::alloc::CountingAllocator = fmi2_testkit::alloc::CountingAllocator;
 
 /// Parameters set before initialization.
 #[derive(Default)]

@@ -8,44 +8,11 @@ use prc::constraints::{Limits, QpStatus};
 use prc::controller::{Controller, ControllerConfig};
 use prc::internal_model::InternalModelForm;
 use prc::observer::ObserverWeighting;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-    static BYTES: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        BYTES.with(|c| c.set(c.get() + layout.size()));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        BYTES.with(|c| c.set(c.get() + new_size));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: fmi2_testkit::alloc::CountingAllocator = fmi2_testkit::alloc::CountingAllocator;
 
-fn counted<T>(f: impl FnOnce() -> T) -> (T, usize, usize) {
-    let (c0, b0) = (COUNT.with(|c| c.get()), BYTES.with(|c| c.get()));
-    let out = f();
-    (
-        out,
-        COUNT.with(|c| c.get()) - c0,
-        BYTES.with(|c| c.get()) - b0,
-    )
-}
+use fmi2_testkit::alloc::counted;
 
 /// Runs `steps` samples of the nominal arm loop on pick-and-place, with the plant update
 /// done on preallocated buffers, and counts the allocations inside `step` only.

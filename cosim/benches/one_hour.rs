@@ -1,7 +1,7 @@
 //! One hour of simulated time (72 000 steps of 0.05 s) of the default system, ArmPlant +
 //! PrcController with Table 1 parameters, end to end through the FMI API: load both FMUs
 //! (unzip, parse, dlopen), instantiate, design at initialization, run, write the CSV.
-//! Needs the packaged FMUs (`cargo run --release -- package`). The comparison with an
+//! Packages the FMUs first when `target/fmu/` lacks them. The comparison with an
 //! fmpy master on the same system is `bash bench/cosim_vs_fmpy.sh`.
 
 use std::path::Path;
@@ -16,10 +16,7 @@ fn one_hour(c: &mut Criterion) {
     let root = cosim::package::workspace_root();
     let fmus = root.join("target").join("fmu");
     if !fmus.join("PrcController.fmu").exists() || !fmus.join("ArmPlant.fmu").exists() {
-        eprintln!(
-            "skipping cosim/one_hour: package the FMUs first (cargo run --release -- package)"
-        );
-        return;
+        cosim::package::package_all(&root, &fmus).expect("packaging the FMUs");
     }
     let src = Source {
         name: "default system".into(),

@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
@@ -165,30 +165,7 @@ pub fn write_figure(
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
-    save_png(path, &buf, width, height)
-}
-
-fn save_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> {
-    if let Some(dir) = path.parent()
-        && !dir.as_os_str().is_empty()
-    {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    }
-    let file =
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    enc.set_compression(png::Compression::Best);
-    enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
-    let mut w = enc
-        .write_header()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_image_data(buf)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    w.finish()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    crate::plot::save_png(path, &buf, width, height)
 }
 
 /// Data range of the panel's series on one axis (finite values, positive on a log axis).

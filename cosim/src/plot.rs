@@ -206,6 +206,12 @@ pub fn write_png(
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
+    save_png(path, &buf, width, height)
+}
+
+/// Write an RGB buffer as a PNG, creating the directory. Plots are a few flat colours:
+/// adaptive filtering + best deflate make them ~10x smaller.
+pub(crate) fn save_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> {
     if let Some(dir) = path.parent()
         && !dir.as_os_str().is_empty()
     {
@@ -216,13 +222,12 @@ pub fn write_png(
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
-    // Plots are a few flat colours: adaptive filtering + best deflate make them ~10x smaller.
     enc.set_compression(png::Compression::Best);
     enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
     let mut w = enc
         .write_header()
         .with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_image_data(&buf)
+    w.write_image_data(buf)
         .with_context(|| format!("cannot write {}", path.display()))?;
     w.finish()
         .with_context(|| format!("cannot write {}", path.display()))?;

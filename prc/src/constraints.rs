@@ -316,7 +316,7 @@ fn upper_csc(h: &DMatrix<f64>) -> CscMatrix<f64> {
 }
 
 /// Dense matrix as CSC, keeping only structural nonzeros (A never changes).
-fn dense_csc(a: &DMatrix<f64>) -> CscMatrix<f64> {
+pub fn dense_csc(a: &DMatrix<f64>) -> CscMatrix<f64> {
     let (m, n) = a.shape();
     let mut colptr = vec![0];
     let mut rowval = Vec::new();

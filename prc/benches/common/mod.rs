@@ -3,7 +3,6 @@
 //! paths are measured against.
 #![allow(dead_code)]
 
-use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT};
 use nalgebra::{DMatrix, DVector};
 use prc::constraints::{Limits, QpStatus};
@@ -269,8 +268,8 @@ impl NaiveQp {
             a[(r, k)] = v;
         }
         let q = &self.f_map * xm;
-        let p = csc(&self.hessian.upper_triangle());
-        let a = csc(&a);
+        let p = prc::constraints::dense_csc(&self.hessian.upper_triangle());
+        let a = prc::constraints::dense_csc(&a);
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .tol_gap_abs(1e-10)
@@ -290,24 +289,6 @@ impl NaiveQp {
         solver.solve();
         DVector::from_column_slice(&solver.solution.x[..m])
     }
-}
-
-/// Structural nonzeros of a dense matrix as CSC.
-fn csc(a: &DMatrix<f64>) -> CscMatrix<f64> {
-    let (m, n) = a.shape();
-    let mut colptr = vec![0];
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    for j in 0..n {
-        for i in 0..m {
-            if a[(i, j)] != 0.0 {
-                rowval.push(i);
-                nzval.push(a[(i, j)]);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    CscMatrix::new(m, n, colptr, rowval, nzval)
 }
 
 /// A dense but preallocated eq. 19 step (206×206 Ao for the robust configuration): the

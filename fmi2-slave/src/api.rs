@@ -819,7 +819,9 @@ fn check_settable(var: &Variable, state: State, fname: &str) -> Result<(), Strin
             "{fname}: parameter '{}' is fixed; set it before fmi2ExitInitializationMode (or fmi2Reset first)",
             var.name
         ),
-        Causality::Input => format!("{fname}: '{}' cannot be set in state {state}", var.name),
+        Causality::Input | Causality::Independent => {
+            format!("{fname}: '{}' cannot be set in state {state}", var.name)
+        }
     })
 }
 

@@ -14,7 +14,6 @@
 
 pub mod api;
 mod export;
-pub mod ffi;
 pub mod files;
 pub mod fsm;
 pub mod guid;
@@ -26,6 +25,9 @@ pub mod state_io;
 pub mod values;
 pub mod variables;
 pub mod xml;
+
+/// The FMI 2.0 C definitions (shared with the host layer).
+pub use fmi2_types::ffi;
 
 use std::path::PathBuf;
 

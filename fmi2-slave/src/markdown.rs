@@ -3,7 +3,7 @@
 
 use std::fmt::Write;
 
-use crate::variables::{ModelInfo, Start, VarType};
+use crate::variables::{ModelInfo, Start};
 use crate::xml::real;
 
 /// Marker lines around a generated table in a Markdown file.
@@ -37,12 +37,7 @@ pub fn variable_table(info: &ModelInfo) -> String {
             Start::Boolean(x) => x.to_string(),
             Start::String(x) => format!("`{x}`"),
         };
-        let ty = match v.ty {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-        };
+        let ty = v.ty.xml_name();
         writeln!(
             t,
             "| {} | `{}` | {} | {} | {} | {} | {} |",

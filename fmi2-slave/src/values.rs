@@ -77,7 +77,7 @@ impl Values {
         for (i, var) in info.variables.iter().enumerate() {
             match var.ty {
                 VarType::Real => w.f64(self.real[i]),
-                VarType::Integer => w.i32(self.integer[i]),
+                VarType::Integer | VarType::Enumeration => w.i32(self.integer[i]),
                 VarType::Boolean => w.bool(self.boolean[i]),
                 VarType::String => w.str(&self.string[i]),
             }
@@ -100,7 +100,7 @@ impl Values {
         for (i, var) in info.variables.iter().enumerate() {
             match var.ty {
                 VarType::Real => self.real[i] = r.f64(var.name)?,
-                VarType::Integer => self.integer[i] = r.i32(var.name)?,
+                VarType::Integer | VarType::Enumeration => self.integer[i] = r.i32(var.name)?,
                 VarType::Boolean => self.boolean[i] = r.bool(var.name)?,
                 VarType::String => self.string[i] = r.str(var.name)?.to_string(),
             }

@@ -5,108 +5,7 @@
 //! A table is a `&'static [Variable]` whose entry `i` has value reference `i`, so a value
 //! reference is checked and resolved with one bounds check.
 
-/// Base type of a variable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum VarType {
-    /// `fmi2Real`.
-    Real,
-    /// `fmi2Integer`.
-    Integer,
-    /// `fmi2Boolean`.
-    Boolean,
-    /// `fmi2String`.
-    String,
-}
-
-impl VarType {
-    /// Element name in modelDescription.xml.
-    pub const fn xml_name(self) -> &'static str {
-        match self {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-        }
-    }
-}
-
-/// FMI 2.0 causality.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Causality {
-    /// Set by the user before initialization (or while running, if tunable).
-    Parameter,
-    /// Computed from parameters during initialization.
-    CalculatedParameter,
-    /// Set by the master at every communication point.
-    Input,
-    /// Computed by the FMU.
-    Output,
-    /// Internal, exposed for inspection.
-    Local,
-}
-
-impl Causality {
-    /// Attribute value in modelDescription.xml.
-    pub const fn xml_name(self) -> &'static str {
-        match self {
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
-        }
-    }
-}
-
-/// FMI 2.0 variability.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Variability {
-    /// Never changes.
-    Constant,
-    /// Fixed after initialization.
-    Fixed,
-    /// May be changed between steps (parameters only).
-    Tunable,
-    /// Changes only at communication points / samples.
-    Discrete,
-    /// Changes continuously in time.
-    Continuous,
-}
-
-impl Variability {
-    /// Attribute value in modelDescription.xml.
-    pub const fn xml_name(self) -> &'static str {
-        match self {
-            Variability::Constant => "constant",
-            Variability::Fixed => "fixed",
-            Variability::Tunable => "tunable",
-            Variability::Discrete => "discrete",
-            Variability::Continuous => "continuous",
-        }
-    }
-}
-
-/// FMI 2.0 `initial` attribute.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Initial {
-    /// The start value is used as is.
-    Exact,
-    /// The start value is a guess.
-    Approx,
-    /// Computed during initialization (no start value).
-    Calculated,
-}
-
-impl Initial {
-    /// Attribute value in modelDescription.xml.
-    pub const fn xml_name(self) -> &'static str {
-        match self {
-            Initial::Exact => "exact",
-            Initial::Approx => "approx",
-            Initial::Calculated => "calculated",
-        }
-    }
-}
+pub use fmi2_types::{Causality, Initial, VarType, Variability};
 
 /// Start value of a variable, typed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -409,16 +308,26 @@ impl ModelInfo {
                     v.name
                 ));
             }
-            match v.causality {
-                Causality::Parameter | Causality::CalculatedParameter
-                    if !matches!(v.variability, Variability::Fixed | Variability::Tunable) =>
-                {
-                    return Err(format!("{}: parameters must be fixed or tunable", v.name));
-                }
-                Causality::Input if v.initial.is_some() => {
-                    return Err(format!("{}: inputs take no initial attribute", v.name));
-                }
-                _ => {}
+            if v.ty == VarType::Enumeration || v.causality == Causality::Independent {
+                return Err(format!(
+                    "{}: the export layer has no enumeration or independent variables",
+                    v.name
+                ));
+            }
+            if let Some(why) = fmi2_types::illegal_combination(v.causality, v.variability) {
+                return Err(format!(
+                    "{}: causality {} with variability {}: {why}",
+                    v.name, v.causality, v.variability
+                ));
+            }
+            let (_, allowed) = fmi2_types::initial_rule(v.causality, v.variability);
+            if let Some(i) = v.initial
+                && !allowed.contains(&i)
+            {
+                return Err(format!(
+                    "{}: initial = {i} is not allowed for causality {} with variability {}",
+                    v.name, v.causality, v.variability
+                ));
             }
             if let Some(u) = v.unit {
                 if v.ty != VarType::Real {

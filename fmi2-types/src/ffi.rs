@@ -1,6 +1,7 @@
 //! The C types of the FMI 2.0 API (`fmi2TypesPlatform.h`, `fmi2FunctionTypes.h`), defined
-//! here so the exports need no bindgen. `export_fmi2_cs!` checks every exported function
-//! against the `*TYPE` aliases below at compile time.
+//! here once for both sides (no bindgen): the export layer checks every exported function
+//! against the `*TYPE` aliases below at compile time, and the host layer resolves the
+//! symbols of a loaded FMU with the same aliases.
 #![allow(non_camel_case_types, non_snake_case)]
 
 use std::ffi::{c_char, c_int, c_uint, c_void};
@@ -31,22 +32,65 @@ pub const FMI2_TRUE: fmi2Boolean = 1;
 /// `fmi2False`.
 pub const FMI2_FALSE: fmi2Boolean = 0;
 
-/// `fmi2Status`.
-#[repr(C)]
+/// `fmi2Status`, as the C `int` it is on the wire.
+///
+/// A transparent integer rather than a Rust enum: a foreign FMU (or host) may return any
+/// `int`, and reading an out-of-range value into a Rust enum would be undefined
+/// behaviour. The associated constants keep the C names, so `fmi2Status::fmi2OK` reads as
+/// in C and works in patterns; [`fmi2Status::name`] gives the text of any value.
+#[repr(transparent)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum fmi2Status {
+pub struct fmi2Status(pub c_int);
+
+#[allow(non_upper_case_globals)]
+impl fmi2Status {
     /// All well.
-    fmi2OK = 0,
+    pub const fmi2OK: fmi2Status = fmi2Status(0);
     /// Things are not quite right; the logger was called.
-    fmi2Warning = 1,
+    pub const fmi2Warning: fmi2Status = fmi2Status(1);
     /// The step was discarded.
-    fmi2Discard = 2,
+    pub const fmi2Discard: fmi2Status = fmi2Status(2);
     /// The instance cannot continue (until reset or a state restore).
-    fmi2Error = 3,
+    pub const fmi2Error: fmi2Status = fmi2Status(3);
     /// All instances are corrupted.
-    fmi2Fatal = 4,
-    /// Asynchronous step still running (never returned here).
-    fmi2Pending = 5,
+    pub const fmi2Fatal: fmi2Status = fmi2Status(4);
+    /// Asynchronous step still running.
+    pub const fmi2Pending: fmi2Status = fmi2Status(5);
+
+    /// The C name of a defined status, or `None` for any other integer.
+    pub const fn known_name(self) -> Option<&'static str> {
+        Some(match self.0 {
+            0 => "fmi2OK",
+            1 => "fmi2Warning",
+            2 => "fmi2Discard",
+            3 => "fmi2Error",
+            4 => "fmi2Fatal",
+            5 => "fmi2Pending",
+            _ => return None,
+        })
+    }
+
+    /// The C name, or `"invalid status"` for an integer outside 0..=5.
+    pub const fn name(self) -> &'static str {
+        match self.known_name() {
+            Some(n) => n,
+            None => "invalid status",
+        }
+    }
+
+    /// Whether this is one of the six statuses FMI 2.0 defines.
+    pub const fn is_valid(self) -> bool {
+        self.known_name().is_some()
+    }
+}
+
+impl std::fmt::Display for fmi2Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.known_name() {
+            Some(n) => f.write_str(n),
+            None => write!(f, "invalid status {}", self.0),
+        }
+    }
 }
 
 /// `fmi2Type`, as an integer: a C caller may pass any value.

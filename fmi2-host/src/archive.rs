@@ -1,0 +1,1 @@
+//! Opening FMU archives and unpacked FMU folders.

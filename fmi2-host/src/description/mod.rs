@@ -1,0 +1,1 @@
+//! The modelDescription.xml reader.

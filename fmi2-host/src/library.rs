@@ -1,0 +1,1 @@
+//! The loaded FMU library.

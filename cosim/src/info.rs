@@ -89,7 +89,7 @@ pub fn render(file: &str, m: &ModelInfo) -> String {
                 v.vr.to_string(),
                 v.name.clone(),
                 v.causality.to_string(),
-                v.variability.clone(),
+                v.variability.to_string(),
                 v.ty.to_string(),
                 v.start.clone().unwrap_or_default(),
                 v.unit.clone().unwrap_or_default(),

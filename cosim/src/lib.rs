@@ -1,28 +1,24 @@
-//! `cosim`: a general FMI 2.0 co-simulation master, and the packaging of this
-//! workspace's FMUs.
+//! `cosim`: a general FMI 2.0 co-simulation master. It runs any FMI 2.0 co-simulation
+//! FMUs (through `fmi2_host`, the workspace's host layer) and knows none of them.
 //!
 //! - [`system`]: the TOML system description, validated against the FMUs' model
-//!   descriptions with located messages;
+//!   descriptions with located messages, and the run of one FMU without a file;
 //! - [`schedule`]: the exchange order (direct feedthrough, algebraic loops);
-//! - [`master`]: the run through the FMI API (the `fmi` crate);
+//! - [`master`]: the run through the FMI API; [`recording`]: what it records;
 //! - [`signal`]: CSV input signals; [`output`]: CSV results; [`plot`]: the PNG;
 //!   [`report`]: the tracking-error table; [`info`]: `cosim info`;
-//! - [`package`]: `cosim package`;
-//! - [`analyze`]: `cosim analyze` (the design analysis of `prc::analysis`);
-//!   [`study`]: `cosim study`; [`figures`]: their charts; [`cli_extra`]: their options.
+//! - [`cli`]: the `run` command (also used by the project's tooling); [`logging`]: the
+//!   process logger.
 
-pub mod analyze;
-pub mod cli_extra;
-pub mod figures;
+pub mod cli;
 pub mod info;
 pub mod logging;
 pub mod master;
 pub mod model;
 pub mod output;
-pub mod package;
 pub mod plot;
+pub mod recording;
 pub mod report;
 pub mod schedule;
 pub mod signal;
-pub mod study;
 pub mod system;

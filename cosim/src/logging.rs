@@ -1,90 +1,10 @@
-//! The process logger: prints through `env_logger` and remembers what each FMU instance
-//! said last, so an FMU failure can be reported with the FMU's own message.
-//!
-//! The `fmi` crate's FMI 2.0 logger callback forwards every FMU message to the `log`
-//! crate with the instance name as target and module path `logger`; the status maps to
-//! the level (fmi2OK → info, fmi2Warning → warn, fmi2Discard → trace, fmi2Error and
-//! fmi2Fatal → error). FMU messages are remembered whatever the print filter.
+//! The process logger: `env_logger` with the master's format. FMU messages arrive through
+//! each instance's logger (`fmi2_host::Logger`), which keeps the instance's last messages
+//! for failure reports and forwards each to the `log` crate with target `fmu` (status
+//! fmi2OK → info, fmi2Warning and fmi2Discard → warn, fmi2Pending → debug, fmi2Error,
+//! fmi2Fatal and undefined statuses → error).
 
-use std::collections::{HashMap, VecDeque};
-use std::sync::{Mutex, OnceLock};
-
-use log::{Level, LevelFilter, Log, Metadata, Record};
-
-/// How many messages are kept per instance.
-const KEEP: usize = 16;
-
-/// One FMU message.
-#[derive(Clone, Debug)]
-pub struct FmuMessage {
-    /// Level (from the FMI status).
-    pub level: Level,
-    /// The text.
-    pub text: String,
-}
-
-fn store() -> &'static Mutex<HashMap<String, VecDeque<FmuMessage>>> {
-    static STORE: OnceLock<Mutex<HashMap<String, VecDeque<FmuMessage>>>> = OnceLock::new();
-    STORE.get_or_init(|| Mutex::new(HashMap::new()))
-}
-
-/// Remember an FMU message (also used by tests).
-pub fn remember(instance: &str, level: Level, text: String) {
-    let mut s = store().lock().unwrap_or_else(|e| e.into_inner());
-    let q = s.entry(instance.to_owned()).or_default();
-    if q.len() == KEEP {
-        q.pop_front();
-    }
-    q.push_back(FmuMessage { level, text });
-}
-
-/// The newest messages of `instance`, oldest first.
-pub fn recent(instance: &str) -> Vec<FmuMessage> {
-    let s = store().lock().unwrap_or_else(|e| e.into_inner());
-    s.get(instance)
-        .map(|q| q.iter().cloned().collect())
-        .unwrap_or_default()
-}
-
-/// Forget what `instance` said (before a new run of an instance of that name).
-pub fn forget(instance: &str) {
-    let mut s = store().lock().unwrap_or_else(|e| e.into_inner());
-    s.remove(instance);
-}
-
-/// The message that explains a failure of `instance`: its newest error-level message,
-/// else (for fmi2Discard, logged at trace) its newest message of any level.
-pub fn explain(instance: &str) -> Option<String> {
-    let msgs = recent(instance);
-    msgs.iter()
-        .rev()
-        .find(|m| m.level == Level::Error)
-        .or_else(|| msgs.last())
-        .map(|m| m.text.clone())
-}
-
-struct Capture {
-    inner: env_logger::Logger,
-}
-
-impl Log for Capture {
-    fn enabled(&self, _: &Metadata<'_>) -> bool {
-        true
-    }
-
-    fn log(&self, record: &Record<'_>) {
-        if record.module_path() == Some("logger") {
-            remember(record.target(), record.level(), record.args().to_string());
-        }
-        if self.inner.matches(record) {
-            self.inner.log(record);
-        }
-    }
-
-    fn flush(&self) {
-        self.inner.flush();
-    }
-}
+use log::{Level, LevelFilter};
 
 /// Install the logger. `verbosity` 0 prints warnings and errors, 1 info (FMU event
 /// messages), 2 debug, 3+ trace; `RUST_LOG` overrides. Safe to call more than once
@@ -103,11 +23,6 @@ pub fn init(verbosity: u8) {
     }
     b.format(|buf, r| {
         use std::io::Write;
-        let who = if r.module_path() == Some("logger") {
-            r.target().to_owned()
-        } else {
-            "cosim".to_owned()
-        };
         let level = match r.level() {
             Level::Error => "error",
             Level::Warn => "warning",
@@ -115,11 +30,39 @@ pub fn init(verbosity: u8) {
             Level::Debug => "debug",
             Level::Trace => "trace",
         };
-        writeln!(buf, "[{who}] {level}: {}", r.args())
+        if r.target() == "fmu" {
+            // Already "[<instance>] <level>: <message>" (see `forward`).
+            writeln!(buf, "{}", r.args())
+        } else {
+            writeln!(buf, "[cosim] {level}: {}", r.args())
+        }
     });
-    let inner = b.build();
-    let max = inner.filter();
-    if log::set_boxed_logger(Box::new(Capture { inner })).is_ok() {
+    let logger = b.build();
+    let max = logger.filter();
+    if log::set_boxed_logger(Box::new(logger)).is_ok() {
         log::set_max_level(max.max(LevelFilter::Warn));
     }
+}
+
+/// The level of an FMU message of status `status`.
+pub fn level_of(status: i32) -> Level {
+    match status {
+        0 => Level::Info,
+        1 | 2 => Level::Warn,
+        5 => Level::Debug,
+        _ => Level::Error,
+    }
+}
+
+/// Forward one FMU message to the process logger.
+pub fn forward(r: &fmi2_host::LogRecord) {
+    let level = level_of(r.status.0);
+    let name = match level {
+        Level::Error => "error",
+        Level::Warn => "warning",
+        Level::Info => "info",
+        Level::Debug => "debug",
+        Level::Trace => "trace",
+    };
+    log::log!(target: "fmu", level, "[{}] {name}: {}", r.instance, r.message);
 }

@@ -1,17 +1,19 @@
-//! Running a validated [`System`] through the FMI 2.0 co-simulation API.
+//! Running a validated [`System`] through the FMI 2.0 co-simulation API (`fmi2_host`).
 //!
 //! Calling sequence per component (FMI 2.0 §4.2.4): `fmi2Instantiate` →
 //! `fmi2SetupExperiment(start, stop)` → set the parameters → `fmi2EnterInitializationMode`
 //! → exchange (signals and connected outputs at the start time, in schedule order) →
-//! `fmi2ExitInitializationMode`; then at every communication point t_k = start + k·h,
-//! k = 0…N: exchange (get outputs, set inputs, level by level), record, and — unless
-//! k = N — `fmi2DoStep(t_k, h)` on every component (Jacobi: all steps start from the
-//! values exchanged at t_k). Finally `fmi2Terminate` and `fmi2FreeInstance`.
+//! `fmi2ExitInitializationMode`; then at every communication point t_k = start + k·h
+//! (the last one the stop time), k = 0…N: exchange (get outputs, set inputs, level by
+//! level), record, and — unless k = N — `fmi2DoStep(t_k, h_k)` on every component
+//! (Jacobi: all steps start from the values exchanged at t_k). Finally `fmi2Terminate`
+//! and `fmi2FreeInstance`.
 //!
-//! The loop does not allocate or format: value references, buffers and the recording
-//! columns are prepared before it starts. A component that returns fmi2Discard, fmi2Error
-//! or fmi2Fatal stops the run; the outcome then carries the error (with the FMU's own
-//! logged message and the time) and every row recorded until then.
+//! The loop does not allocate or format for numeric variables: value references,
+//! buffers and the recording columns are prepared before it starts (String variables are
+//! copied when they change). A component that returns fmi2Discard, fmi2Pending,
+//! fmi2Error or fmi2Fatal stops the run; the outcome then carries the error (with the
+//! FMU's own logged message and the time) and every row recorded until then.
 
 use std::collections::HashMap;
 use std::io::IsTerminal;
@@ -19,12 +21,11 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use fmi::fmi2::Fmi2Error;
-use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi2_host::{CallError, Fmu, Instance, Logger, OpenOptions, StepStatus};
 
-use crate::logging;
 use crate::model::VarType;
+use crate::recording::{Column, Recording};
+use crate::signal::{self, Values};
 use crate::system::{Node, Period, System, Value};
 
 /// How to run.
@@ -34,65 +35,6 @@ pub struct RunOptions {
     pub fmu_logging: bool,
     /// Show a progress bar on runs longer than a second when stdout is a terminal.
     pub progress: bool,
-}
-
-/// A recorded column.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Column {
-    /// Real values.
-    Real(Vec<f64>),
-    /// Integer (and enumeration) values.
-    Integer(Vec<i32>),
-    /// Boolean values.
-    Boolean(Vec<bool>),
-}
-
-impl Column {
-    fn truncate(&mut self, n: usize) {
-        match self {
-            Column::Real(v) => v.truncate(n),
-            Column::Integer(v) => v.truncate(n),
-            Column::Boolean(v) => v.truncate(n),
-        }
-    }
-
-    /// Value at row `k` as f64.
-    pub fn get(&self, k: usize) -> f64 {
-        match self {
-            Column::Real(v) => v[k],
-            Column::Integer(v) => f64::from(v[k]),
-            Column::Boolean(v) => f64::from(u8::from(v[k])),
-        }
-    }
-
-    /// The Real data, if it is a Real column.
-    pub fn as_real(&self) -> Option<&[f64]> {
-        match self {
-            Column::Real(v) => Some(v),
-            _ => None,
-        }
-    }
-}
-
-/// What a run recorded.
-#[derive(Clone, Debug)]
-pub struct Recording {
-    /// Column names (`Component.variable`), without `time`.
-    pub names: Vec<String>,
-    /// Communication points recorded.
-    pub time: Vec<f64>,
-    /// One column per name, as long as `time`.
-    pub columns: Vec<Column>,
-}
-
-impl Recording {
-    /// The column called `name`.
-    pub fn column(&self, name: &str) -> Option<&Column> {
-        self.names
-            .iter()
-            .position(|n| n == name)
-            .map(|i| &self.columns[i])
-    }
 }
 
 /// Wall time of the phases of a run.
@@ -119,18 +61,9 @@ pub struct Outcome {
     pub timings: Timings,
 }
 
-fn status_name(e: &Fmi2Error) -> &'static str {
-    match e {
-        Fmi2Error::Discard => "fmi2Discard",
-        Fmi2Error::Error => "fmi2Error",
-        Fmi2Error::Fatal => "fmi2Fatal",
-        Fmi2Error::TypesPlatformMismatch(_) => "an incompatible fmi2TypesPlatform",
-    }
-}
-
 struct Comp {
     name: String,
-    inst: InstanceCS,
+    inst: Instance,
     /// fmi2Error/fmi2Fatal seen: no fmi2Terminate.
     broken: bool,
     /// Left initialization mode: before that FMI 2.0 allows fmi2FreeInstance (and
@@ -138,7 +71,16 @@ struct Comp {
     initialized: bool,
 }
 
-/// A batched get from one component into contiguous slots.
+/// Slot storage, one vector per access type.
+#[derive(Default)]
+struct Slots {
+    r: Vec<f64>,
+    i: Vec<i32>,
+    b: Vec<i32>,
+    s: Vec<String>,
+}
+
+/// A batched get from one component into contiguous slots of one type.
 struct Get {
     comp: usize,
     ty: VarType,
@@ -146,7 +88,15 @@ struct Get {
     first: usize,
 }
 
-/// A batched set of one component's inputs from slots.
+/// One signal column copied into a slot.
+struct SigGet {
+    sig: usize,
+    col: usize,
+    slot: usize,
+    interp: signal::Interpolation,
+}
+
+/// A batched set of one component's inputs of one type from slots.
 struct Set {
     comp: usize,
     ty: VarType,
@@ -154,12 +104,7 @@ struct Set {
     slots: Vec<usize>,
     buf_r: Vec<f64>,
     buf_i: Vec<i32>,
-}
-
-/// Signal columns to copy into Real slots.
-struct SigGet {
-    sig: usize,
-    cols: Vec<(usize, usize)>,
+    buf_s: Vec<String>,
 }
 
 struct Level {
@@ -168,33 +113,48 @@ struct Level {
     sets: Vec<Set>,
 }
 
-/// A batched read of recorded variables of one component.
+/// Where a recorded column comes from.
+enum RecSource {
+    /// A slot of the exchange (the value was just read for a connection).
+    Slot(VarType, usize),
+    /// A batched read (`Rec`), position `i` of its buffer.
+    Read(usize, usize),
+}
+
+/// A batched read of recorded variables of one component that are no connection source.
 struct Rec {
     comp: usize,
     ty: VarType,
     vrs: Vec<u32>,
-    cols: Vec<usize>,
     buf_r: Vec<f64>,
     buf_i: Vec<i32>,
-}
-
-struct Slots {
-    r: Vec<f64>,
-    i: Vec<i32>,
-    b: Vec<i32>,
+    buf_s: Vec<String>,
 }
 
 /// Why a call failed.
 struct Failure {
     comp: usize,
-    func: &'static str,
-    err: Fmi2Error,
+    err: CallError,
+    /// What happened instead of a status, where the status does not say it all.
+    detail: Option<String>,
 }
 
 type Step<T> = std::result::Result<T, Failure>;
 
-fn call<T>(comp: usize, func: &'static str, r: std::result::Result<T, Fmi2Error>) -> Step<T> {
-    r.map_err(|err| Failure { comp, func, err })
+#[inline]
+fn call<T>(comp: usize, r: std::result::Result<T, CallError>) -> Step<T> {
+    r.map_err(|err| Failure {
+        comp,
+        err,
+        detail: None,
+    })
+}
+
+/// The logger of one instance: keeps its last messages (to explain a failure) and
+/// forwards each to the `log` crate with the instance name as target (printed with -v,
+/// or warnings and errors always).
+fn instance_logger() -> Logger {
+    Logger::with_forward(64, Some(Box::new(crate::logging::forward)))
 }
 
 /// Run `sys`. Errors before initialization (unpacking, loading, instantiating) are
@@ -202,36 +162,34 @@ fn call<T>(comp: usize, func: &'static str, r: std::result::Result<T, Fmi2Error>
 /// [`Outcome::failure`] with what was recorded until then.
 pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     let t0 = Instant::now();
-    // One import (unpacked archive, parsed description) per distinct FMU file.
-    let mut imports: Vec<(PathBuf, Fmi2Import)> = Vec::new();
-    let mut import_of = Vec::new();
+    // One opened FMU (unpacked archive, parsed description, loaded binary) per file.
+    let mut fmus: Vec<(PathBuf, Fmu)> = Vec::new();
+    let mut fmu_of = Vec::new();
     for c in &sys.components {
-        let i = match imports.iter().position(|(p, _)| *p == c.fmu) {
+        let i = match fmus.iter().position(|(p, _)| *p == c.fmu) {
             Some(i) => i,
             None => {
-                let imp: Fmi2Import = fmi::import::from_path(&c.fmu)
-                    .with_context(|| format!("cannot unpack {}", c.fmu.display()))?;
-                imports.push((c.fmu.clone(), imp));
-                imports.len() - 1
+                let fmu = Fmu::open(
+                    &c.fmu,
+                    &OpenOptions {
+                        preload: c.preload.clone(),
+                        ..OpenOptions::default()
+                    },
+                )
+                .with_context(|| format!("{}: cannot load {}", c.name, c.fmu.display()))?;
+                fmus.push((c.fmu.clone(), fmu));
+                fmus.len() - 1
             }
         };
-        import_of.push(i);
+        fmu_of.push(i);
     }
     let mut comps: Vec<Comp> = Vec::new();
-    for (c, &i) in sys.components.iter().zip(&import_of) {
-        logging::forget(&c.name);
-        let inst = imports[i]
+    for (c, &i) in sys.components.iter().zip(&fmu_of) {
+        let inst = fmus[i]
             .1
-            .instantiate_cs(&c.name, false, opts.fmu_logging)
+            .instantiate(&c.name, false, opts.fmu_logging, instance_logger())
             .with_context(|| {
-                let why = logging::explain(&c.name)
-                    .map(|m| format!(": {m}"))
-                    .unwrap_or_default();
-                format!(
-                    "{}: fmi2Instantiate failed for {}{why}",
-                    c.name,
-                    c.fmu.display()
-                )
+                format!("{}: fmi2Instantiate failed for {}", c.name, c.fmu.display())
             })?;
         comps.push(Comp {
             name: c.name.clone(),
@@ -266,13 +224,10 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     let run_time = t2.elapsed();
     m.terminate();
     let mut recording = m.recording;
-    recording.time.truncate(rows);
-    for c in &mut recording.columns {
-        c.truncate(rows);
-    }
-    // Instances are freed before their imports remove the unpacked files.
+    recording.truncate(rows);
+    // Instances are freed before their FMUs unload and remove the unpacked files.
     drop(m.comps);
-    drop(imports);
+    drop(fmus);
     Ok(Outcome {
         recording,
         failure,
@@ -290,51 +245,70 @@ struct Machine<'s> {
     comps: Vec<Comp>,
     levels: Vec<Level>,
     slots: Slots,
-    cursors: Vec<crate::signal::Cursor>,
+    cursors: Vec<signal::Cursor>,
     recs: Vec<Rec>,
-    /// Recorded signal columns: (column index, signal, signal column).
-    rec_sigs: Vec<(usize, usize, usize)>,
+    /// Per recorded column: where its value comes from (signal columns separately).
+    rec_sources: Vec<(usize, RecSource)>,
+    /// Recorded signal columns: (column index, signal, signal column, interpolation).
+    rec_sigs: Vec<(usize, usize, usize, signal::Interpolation)>,
     recording: Recording,
+}
+
+const TYPES: [VarType; 4] = [
+    VarType::Real,
+    VarType::Integer,
+    VarType::Boolean,
+    VarType::String,
+];
+
+fn bufs(ty: VarType, n: usize) -> (Vec<f64>, Vec<i32>, Vec<String>) {
+    match ty {
+        VarType::Real => (vec![0.0; n], Vec::new(), Vec::new()),
+        VarType::String => (Vec::new(), Vec::new(), vec![String::new(); n]),
+        _ => (Vec::new(), vec![0; n], Vec::new()),
+    }
 }
 
 impl<'s> Machine<'s> {
     fn new(sys: &'s System, comps: Vec<Comp>) -> Machine<'s> {
-        let var = |n: Node| match n {
-            Node::Fmu { comp, var } => Some(&sys.components[comp].info.variables[var]),
-            Node::Signal { .. } => None,
+        let vr_of = |n: Node| match n {
+            Node::Fmu { comp, var } => sys.components[comp].info.variables[var].vr,
+            Node::Signal { .. } => unreachable!("signals have no value reference"),
         };
+        let access = |n: Node| sys.node_type(n).access();
         // Slots: one per connection source, contiguous per (level, component, type).
         let mut slot_of: HashMap<Node, usize> = HashMap::new();
-        let (mut nr, mut ni, mut nb) = (0usize, 0usize, 0usize);
+        let mut count = [0usize; 4];
+        let counter = |ty: VarType| match ty {
+            VarType::Real => 0,
+            VarType::Integer | VarType::Enumeration => 1,
+            VarType::Boolean => 2,
+            VarType::String => 3,
+        };
         let mut levels = Vec::new();
         for lv in &sys.schedule.levels {
             let mut gets: Vec<Get> = Vec::new();
             let mut sig_gets: Vec<SigGet> = Vec::new();
-            for (ci, _) in sys.components.iter().enumerate() {
-                for ty in [VarType::Real, VarType::Integer, VarType::Boolean] {
+            for ci in 0..sys.components.len() {
+                for ty in TYPES {
                     let nodes: Vec<Node> = lv
                         .gets
                         .iter()
                         .copied()
                         .filter(|n| {
-                            matches!(n, Node::Fmu { comp, .. } if *comp == ci)
-                                && group(sys.node_type(*n)) == ty
+                            matches!(n, Node::Fmu { comp, .. } if *comp == ci) && access(*n) == ty
                         })
                         .collect();
                     if nodes.is_empty() {
                         continue;
                     }
-                    let counter = match ty {
-                        VarType::Real => &mut nr,
-                        VarType::Integer => &mut ni,
-                        _ => &mut nb,
-                    };
-                    let first = *counter;
+                    let k = counter(ty);
+                    let first = count[k];
                     let mut vrs = Vec::new();
                     for n in nodes {
-                        slot_of.insert(n, *counter);
-                        *counter += 1;
-                        vrs.push(var(n).unwrap().vr);
+                        slot_of.insert(n, count[k]);
+                        count[k] += 1;
+                        vrs.push(vr_of(n));
                     }
                     gets.push(Get {
                         comp: ci,
@@ -344,31 +318,29 @@ impl<'s> Machine<'s> {
                     });
                 }
             }
-            for (si, _) in sys.signals.iter().enumerate() {
-                let mut cols = Vec::new();
-                for n in &lv.gets {
-                    if let Node::Signal { sig, col } = *n
-                        && sig == si
-                    {
-                        slot_of.insert(*n, nr);
-                        cols.push((col, nr));
-                        nr += 1;
-                    }
-                }
-                if !cols.is_empty() {
-                    sig_gets.push(SigGet { sig: si, cols });
+            for n in &lv.gets {
+                if let Node::Signal { sig, col } = *n {
+                    let k = counter(access(*n));
+                    slot_of.insert(*n, count[k]);
+                    sig_gets.push(SigGet {
+                        sig,
+                        col,
+                        slot: count[k],
+                        interp: sys.signals[sig].interpolation_of(col, sys, sig),
+                    });
+                    count[k] += 1;
                 }
             }
             let mut sets: Vec<Set> = Vec::new();
-            for (ci, _) in sys.components.iter().enumerate() {
-                for ty in [VarType::Real, VarType::Integer, VarType::Boolean] {
+            for ci in 0..sys.components.len() {
+                for ty in TYPES {
                     let conns: Vec<_> = lv
                         .sets
                         .iter()
                         .map(|&i| &sys.connections[i])
                         .filter(|c| {
                             c.to_comp == ci
-                                && group(sys.components[ci].info.variables[c.to_var].ty) == ty
+                                && sys.components[ci].info.variables[c.to_var].ty.access() == ty
                         })
                         .collect();
                     if conns.is_empty() {
@@ -379,14 +351,15 @@ impl<'s> Machine<'s> {
                         .map(|c| sys.components[ci].info.variables[c.to_var].vr)
                         .collect();
                     let slots: Vec<usize> = conns.iter().map(|c| slot_of[&c.from]).collect();
-                    let n = vrs.len();
+                    let (buf_r, buf_i, buf_s) = bufs(ty, vrs.len());
                     sets.push(Set {
                         comp: ci,
                         ty,
                         vrs,
                         slots,
-                        buf_r: vec![0.0; if ty == VarType::Real { n } else { 0 }],
-                        buf_i: vec![0; if ty == VarType::Real { 0 } else { n }],
+                        buf_r,
+                        buf_i,
+                        buf_s,
                     });
                 }
             }
@@ -397,54 +370,56 @@ impl<'s> Machine<'s> {
             });
         }
 
-        // Recording: batched per component and type.
+        // Recording: from the exchange's slots where the value was read anyway, else
+        // batched per component and type.
         let rows = sys.n_steps + 1;
-        let mut recs = Vec::new();
+        let mut recs: Vec<Rec> = Vec::new();
+        let mut rec_sources = Vec::new();
         let mut rec_sigs = Vec::new();
-        for (ci, _) in sys.components.iter().enumerate() {
-            for ty in [VarType::Real, VarType::Integer, VarType::Boolean] {
-                let mut vrs = Vec::new();
-                let mut cols = Vec::new();
-                for (k, n) in sys.record.iter().enumerate() {
-                    if let Node::Fmu { comp, .. } = n
-                        && *comp == ci
-                        && group(sys.node_type(*n)) == ty
-                    {
-                        vrs.push(var(*n).unwrap().vr);
-                        cols.push(k);
+        for (k, n) in sys.record.iter().enumerate() {
+            match *n {
+                Node::Signal { sig, col } => rec_sigs.push((
+                    k,
+                    sig,
+                    col,
+                    sys.signals[sig].interpolation_of(col, sys, sig),
+                )),
+                Node::Fmu { comp, .. } => {
+                    let ty = access(*n);
+                    if let Some(&slot) = slot_of.get(n) {
+                        rec_sources.push((k, RecSource::Slot(ty, slot)));
+                        continue;
                     }
+                    let r = match recs.iter().position(|r| r.comp == comp && r.ty == ty) {
+                        Some(r) => r,
+                        None => {
+                            recs.push(Rec {
+                                comp,
+                                ty,
+                                vrs: Vec::new(),
+                                buf_r: Vec::new(),
+                                buf_i: Vec::new(),
+                                buf_s: Vec::new(),
+                            });
+                            recs.len() - 1
+                        }
+                    };
+                    recs[r].vrs.push(vr_of(*n));
+                    rec_sources.push((k, RecSource::Read(r, recs[r].vrs.len() - 1)));
                 }
-                if vrs.is_empty() {
-                    continue;
-                }
-                let n = vrs.len();
-                recs.push(Rec {
-                    comp: ci,
-                    ty,
-                    vrs,
-                    cols,
-                    buf_r: vec![0.0; if ty == VarType::Real { n } else { 0 }],
-                    buf_i: vec![0; if ty == VarType::Real { 0 } else { n }],
-                });
             }
         }
-        for (k, n) in sys.record.iter().enumerate() {
-            if let Node::Signal { sig, col } = *n {
-                rec_sigs.push((k, sig, col));
-            }
+        for r in &mut recs {
+            (r.buf_r, r.buf_i, r.buf_s) = bufs(r.ty, r.vrs.len());
         }
         let columns = sys
             .record
             .iter()
-            .map(|n| match sys.node_type(*n) {
-                VarType::Real | VarType::String => Column::Real(vec![f64::NAN; rows]),
-                VarType::Integer | VarType::Enumeration => Column::Integer(vec![0; rows]),
-                VarType::Boolean => Column::Boolean(vec![false; rows]),
-            })
+            .map(|n| Column::with_rows(sys.node_type(*n), rows))
             .collect();
         let recording = Recording {
             names: sys.record.iter().map(|n| sys.node_name(*n)).collect(),
-            time: (0..rows).map(|k| sys.start + k as f64 * sys.step).collect(),
+            time: (0..rows).map(|k| sys.time(k)).collect(),
             columns,
         };
         Machine {
@@ -452,12 +427,14 @@ impl<'s> Machine<'s> {
             comps,
             levels,
             slots: Slots {
-                r: vec![0.0; nr],
-                i: vec![0; ni],
-                b: vec![0; nb],
+                r: vec![0.0; count[0]],
+                i: vec![0; count[1]],
+                b: vec![0; count[2]],
+                s: vec![String::new(); count[3]],
             },
-            cursors: vec![crate::signal::Cursor::default(); sys.signals.len()],
+            cursors: vec![signal::Cursor::default(); sys.signals.len()],
             recs,
+            rec_sources,
             rec_sigs,
             recording,
         }
@@ -467,42 +444,23 @@ impl<'s> Machine<'s> {
         let sys = self.sys;
         for (ci, c) in sys.components.iter().enumerate() {
             let inst = &mut self.comps[ci].inst;
-            call(
-                ci,
-                "fmi2SetupExperiment",
-                Common::setup_experiment(inst, None, sys.start, Some(sys.stop)),
-            )?;
+            call(ci, inst.setup_experiment(None, sys.start, Some(sys.stop)))?;
             for (vi, value) in &c.parameters {
                 let vr = [c.info.variables[*vi].vr];
                 let r = match value {
-                    Value::Real(x) => Common::set_real(inst, &vr, &[*x]),
-                    Value::Integer(x) => Common::set_integer(inst, &vr, &[*x]),
-                    Value::Boolean(b) => Common::set_boolean(inst, &vr, &[i32::from(*b)]),
-                    Value::String(s) => {
-                        let s = std::ffi::CString::new(s.as_str()).map_err(|_| Failure {
-                            comp: ci,
-                            func: "fmi2SetString",
-                            err: Fmi2Error::Error,
-                        })?;
-                        Common::set_string(inst, &vr, &[s]).map(|()| fmi::fmi2::Fmi2Res::OK)
-                    }
+                    Value::Real(x) => inst.set_real(&vr, &[*x]),
+                    Value::Integer(x) => inst.set_integer(&vr, &[*x]),
+                    Value::Boolean(b) => inst.set_boolean(&vr, &[i32::from(*b)]),
+                    Value::String(s) => inst.set_string(&vr, &[s.as_str()]),
                 };
-                call(ci, "fmi2Set* (parameters)", r)?;
+                call(ci, r)?;
             }
-            call(
-                ci,
-                "fmi2EnterInitializationMode",
-                Common::enter_initialization_mode(inst),
-            )?;
+            call(ci, inst.enter_initialization_mode())?;
         }
         // Initial values through the connections, so the FMUs initialize with them.
         self.exchange(sys.start)?;
         for ci in 0..self.comps.len() {
-            call(
-                ci,
-                "fmi2ExitInitializationMode",
-                Common::exit_initialization_mode(&mut self.comps[ci].inst),
-            )?;
+            call(ci, self.comps[ci].inst.exit_initialization_mode())?;
             self.comps[ci].initialized = true;
         }
         Ok(())
@@ -515,12 +473,13 @@ impl<'s> Machine<'s> {
             Period::Variable(Node::Fmu { comp, var }) => {
                 let vr = [self.sys.components[comp].info.variables[var].vr];
                 let mut x = [f64::NAN];
-                Common::get_real(&mut self.comps[comp].inst, &vr, &mut x).ok()?;
+                self.comps[comp].inst.get_real(&vr, &mut x).ok()?;
                 (x[0].is_finite() && x[0] > 0.0).then_some(x[0])
             }
-            Period::Variable(Node::Signal { sig, col }) => {
-                Some(self.sys.signals[sig].table.values[col][0])
-            }
+            Period::Variable(Node::Signal { sig, col }) => match &self.sys.signals[sig].data[col] {
+                Some(Values::Real(v)) => v.first().copied(),
+                _ => None,
+            },
         }
     }
 
@@ -528,69 +487,72 @@ impl<'s> Machine<'s> {
     #[inline]
     fn exchange(&mut self, t: f64) -> Step<()> {
         let sys = self.sys;
+        let slots = &mut self.slots;
         for lv in &mut self.levels {
             for g in &lv.gets {
                 let inst = &mut self.comps[g.comp].inst;
                 let n = g.vrs.len();
-                match g.ty {
-                    VarType::Real => call(
-                        g.comp,
-                        "fmi2GetReal",
-                        Common::get_real(inst, &g.vrs, &mut self.slots.r[g.first..g.first + n]),
-                    )?,
-                    VarType::Integer => call(
-                        g.comp,
-                        "fmi2GetInteger",
-                        Common::get_integer(inst, &g.vrs, &mut self.slots.i[g.first..g.first + n]),
-                    )?,
-                    _ => call(
-                        g.comp,
-                        "fmi2GetBoolean",
-                        Common::get_boolean(inst, &g.vrs, &mut self.slots.b[g.first..g.first + n]),
-                    )?,
+                let r = match g.ty {
+                    VarType::Real => inst.get_real(&g.vrs, &mut slots.r[g.first..g.first + n]),
+                    VarType::Integer => {
+                        inst.get_integer(&g.vrs, &mut slots.i[g.first..g.first + n])
+                    }
+                    VarType::Boolean => {
+                        inst.get_boolean(&g.vrs, &mut slots.b[g.first..g.first + n])
+                    }
+                    _ => inst.get_string(&g.vrs, &mut slots.s[g.first..g.first + n]),
                 };
+                call(g.comp, r)?;
             }
             for sg in &lv.sig_gets {
-                let table = &sys.signals[sg.sig].table;
-                let row = self.cursors[sg.sig].row_at(&table.times, t);
-                for &(col, slot) in &sg.cols {
-                    self.slots.r[slot] = table.values[col][row];
+                let s = &sys.signals[sg.sig];
+                let row = self.cursors[sg.sig].row_at(&s.table.times, t);
+                match &s.data[sg.col] {
+                    Some(Values::Real(v)) => {
+                        slots.r[sg.slot] = signal::real_at(&s.table.times, v, row, t, sg.interp)
+                    }
+                    Some(Values::Integer(v)) => slots.i[sg.slot] = v[row],
+                    Some(Values::Boolean(v)) => slots.b[sg.slot] = v[row],
+                    Some(Values::String(v)) => {
+                        if slots.s[sg.slot] != v[row] {
+                            slots.s[sg.slot].clone_from(&v[row]);
+                        }
+                    }
+                    None => {}
                 }
             }
             for s in &mut lv.sets {
                 let inst = &mut self.comps[s.comp].inst;
-                match s.ty {
+                let r = match s.ty {
                     VarType::Real => {
                         for (b, &k) in s.buf_r.iter_mut().zip(&s.slots) {
-                            *b = self.slots.r[k];
+                            *b = slots.r[k];
                         }
-                        call(
-                            s.comp,
-                            "fmi2SetReal",
-                            Common::set_real(inst, &s.vrs, &s.buf_r),
-                        )?;
+                        inst.set_real(&s.vrs, &s.buf_r)
                     }
                     VarType::Integer => {
                         for (b, &k) in s.buf_i.iter_mut().zip(&s.slots) {
-                            *b = self.slots.i[k];
+                            *b = slots.i[k];
                         }
-                        call(
-                            s.comp,
-                            "fmi2SetInteger",
-                            Common::set_integer(inst, &s.vrs, &s.buf_i),
-                        )?;
+                        inst.set_integer(&s.vrs, &s.buf_i)
+                    }
+                    VarType::Boolean => {
+                        for (b, &k) in s.buf_i.iter_mut().zip(&s.slots) {
+                            *b = slots.b[k];
+                        }
+                        inst.set_boolean(&s.vrs, &s.buf_i)
                     }
                     _ => {
-                        for (b, &k) in s.buf_i.iter_mut().zip(&s.slots) {
-                            *b = self.slots.b[k];
+                        for (b, &k) in s.buf_s.iter_mut().zip(&s.slots) {
+                            if *b != slots.s[k] {
+                                b.clone_from(&slots.s[k]);
+                            }
                         }
-                        call(
-                            s.comp,
-                            "fmi2SetBoolean",
-                            Common::set_boolean(inst, &s.vrs, &s.buf_i),
-                        )?;
+                        let strs: Vec<&str> = s.buf_s.iter().map(String::as_str).collect();
+                        inst.set_string(&s.vrs, &strs)
                     }
-                }
+                };
+                call(s.comp, r)?;
             }
         }
         Ok(())
@@ -601,51 +563,46 @@ impl<'s> Machine<'s> {
         let sys = self.sys;
         for r in &mut self.recs {
             let inst = &mut self.comps[r.comp].inst;
-            match r.ty {
-                VarType::Real => {
-                    call(
-                        r.comp,
-                        "fmi2GetReal",
-                        Common::get_real(inst, &r.vrs, &mut r.buf_r),
-                    )?;
-                    for (&c, &x) in r.cols.iter().zip(&r.buf_r) {
-                        if let Column::Real(v) = &mut self.recording.columns[c] {
-                            v[k] = x;
-                        }
-                    }
-                }
-                VarType::Integer => {
-                    call(
-                        r.comp,
-                        "fmi2GetInteger",
-                        Common::get_integer(inst, &r.vrs, &mut r.buf_i),
-                    )?;
-                    for (&c, &x) in r.cols.iter().zip(&r.buf_i) {
-                        if let Column::Integer(v) = &mut self.recording.columns[c] {
-                            v[k] = x;
-                        }
-                    }
-                }
-                _ => {
-                    call(
-                        r.comp,
-                        "fmi2GetBoolean",
-                        Common::get_boolean(inst, &r.vrs, &mut r.buf_i),
-                    )?;
-                    for (&c, &x) in r.cols.iter().zip(&r.buf_i) {
-                        if let Column::Boolean(v) = &mut self.recording.columns[c] {
-                            v[k] = x != 0;
-                        }
+            let res = match r.ty {
+                VarType::Real => inst.get_real(&r.vrs, &mut r.buf_r),
+                VarType::Integer => inst.get_integer(&r.vrs, &mut r.buf_i),
+                VarType::Boolean => inst.get_boolean(&r.vrs, &mut r.buf_i),
+                _ => inst.get_string(&r.vrs, &mut r.buf_s),
+            };
+            call(r.comp, res)?;
+        }
+        let cols = &mut self.recording.columns;
+        for (c, src) in &self.rec_sources {
+            let col = &mut cols[*c];
+            match *src {
+                RecSource::Slot(ty, slot) => match ty {
+                    VarType::Real => col.set_real(k, self.slots.r[slot]),
+                    VarType::Integer => col.set_integer(k, self.slots.i[slot]),
+                    VarType::Boolean => col.set_integer(k, self.slots.b[slot]),
+                    _ => col.set_string(k, &self.slots.s[slot]),
+                },
+                RecSource::Read(r, i) => {
+                    let r = &self.recs[r];
+                    match r.ty {
+                        VarType::Real => col.set_real(k, r.buf_r[i]),
+                        VarType::Integer | VarType::Boolean => col.set_integer(k, r.buf_i[i]),
+                        _ => col.set_string(k, &r.buf_s[i]),
                     }
                 }
             }
         }
         let t = self.recording.time[k];
-        for &(c, sig, col) in &self.rec_sigs {
-            let table = &sys.signals[sig].table;
-            let row = self.cursors[sig].row_at(&table.times, t);
-            if let Column::Real(v) = &mut self.recording.columns[c] {
-                v[k] = table.values[col][row];
+        for &(c, sig, col, interp) in &self.rec_sigs {
+            let s = &sys.signals[sig];
+            let row = self.cursors[sig].row_at(&s.table.times, t);
+            let column = &mut cols[c];
+            match &s.data[col] {
+                Some(Values::Real(v)) => {
+                    column.set_real(k, signal::real_at(&s.table.times, v, row, t, interp))
+                }
+                Some(Values::Integer(v) | Values::Boolean(v)) => column.set_integer(k, v[row]),
+                Some(Values::String(v)) => column.set_string(k, &v[row]),
+                None => {}
             }
         }
         Ok(())
@@ -656,19 +613,19 @@ impl<'s> Machine<'s> {
     fn run_loop(&mut self, progress: bool) -> std::result::Result<(), (usize, f64, Failure)> {
         let sys = self.sys;
         let n = sys.n_steps;
-        let h = sys.step;
         let started = Instant::now();
         let show = progress && std::io::stdout().is_terminal();
         let mut bar: Option<indicatif::ProgressBar> = None;
         for k in 0..=n {
-            let t = sys.start + k as f64 * h;
+            let t = sys.time(k);
             self.exchange(t).map_err(|f| (k, t, f))?;
             self.record(k).map_err(|f| (k, t, f))?;
             if k == n {
                 break;
             }
-            for (ci, c) in self.comps.iter().enumerate() {
-                call(ci, "fmi2DoStep", c.inst.do_step(t, h, true)).map_err(|f| (k + 1, t, f))?;
+            let h = sys.step_len(k);
+            for ci in 0..self.comps.len() {
+                self.step(ci, t, h).map_err(|f| (k + 1, t, f))?;
             }
             if show && k % 512 == 511 {
                 match &bar {
@@ -694,47 +651,88 @@ impl<'s> Machine<'s> {
         Ok(())
     }
 
-    fn describe(&mut self, f: Failure, when: &str) -> anyhow::Error {
-        let name = self.comps[f.comp].name.clone();
-        if matches!(f.err, Fmi2Error::Error | Fmi2Error::Fatal) {
-            self.comps[f.comp].broken = true;
+    /// `fmi2DoStep` of one component; Discard and Pending stop the run like an error
+    /// (this master neither retries nor waits).
+    #[inline]
+    fn step(&mut self, ci: usize, t: f64, h: f64) -> Step<()> {
+        let inst = &mut self.comps[ci].inst;
+        match inst.do_step(t, h, true) {
+            Ok(StepStatus::Ok | StepStatus::Warning) => Ok(()),
+            Ok(StepStatus::Discard) => {
+                let last = inst
+                    .get_real_status(
+                        fmi2_host::instance::co_simulation::StatusKind::LastSuccessfulTime,
+                    )
+                    .ok();
+                Err(Failure {
+                    comp: ci,
+                    err: CallError::Discard("fmi2DoStep"),
+                    detail: Some(match last {
+                        Some(tl) => format!(
+                            "the step was discarded (last successful time {tl}); this master does not retry steps"
+                        ),
+                        None => "the step was discarded; this master does not retry steps".into(),
+                    }),
+                })
+            }
+            Ok(StepStatus::Pending) => Err(Failure {
+                comp: ci,
+                err: CallError::Pending("fmi2DoStep"),
+                detail: Some("asynchronous steps are not supported by this master".into()),
+            }),
+            Err(err) => Err(Failure {
+                comp: ci,
+                err,
+                detail: None,
+            }),
         }
-        let msg = logging::explain(&name).unwrap_or_else(|| "(the FMU logged no message)".into());
+    }
+
+    fn describe(&mut self, f: Failure, when: &str) -> anyhow::Error {
+        let comp = &mut self.comps[f.comp];
+        if !matches!(f.err, CallError::Discard(_) | CallError::Pending(_)) {
+            comp.broken = true;
+        }
+        let msg = f.detail.clone().unwrap_or_else(|| {
+            comp.inst
+                .logger()
+                .last_problem()
+                .map(|r| r.message)
+                .unwrap_or_else(|| "(the FMU logged no message)".into())
+        });
+        let func = f.err.function();
         // FMUs often start their message with the function's name; say it once.
-        let func = if msg.starts_with(f.func) {
+        let prefix = if msg.starts_with(func) {
             String::new()
         } else {
-            format!("{}: ", f.func)
+            format!("{func}: ")
         };
-        anyhow::anyhow!(
-            "{name} returned {} {when}: {func}{msg}",
-            status_name(&f.err)
-        )
+        let status = match f.err {
+            CallError::Invalid(_, s) => format!("the invalid status {s}"),
+            CallError::NotExported(_) => "no such function".into(),
+            CallError::Refused(_, why) => format!("nothing ({why})"),
+            e => e.status_name().to_string(),
+        };
+        anyhow::anyhow!("{} returned {status} {when}: {prefix}{msg}", comp.name)
     }
 
     fn terminate(&mut self) {
         for c in &mut self.comps {
-            if c.broken || !c.initialized {
+            if c.broken || !c.initialized || c.inst.is_fatal() {
                 continue;
             }
-            if let Err(e) = Common::terminate(&mut c.inst) {
+            if let Err(e) = c.inst.terminate() {
                 log::warn!(
                     "{}: fmi2Terminate returned {}{}",
                     c.name,
-                    status_name(&e),
-                    logging::explain(&c.name)
-                        .map(|m| format!(": {m}"))
+                    e.status_name(),
+                    c.inst
+                        .logger()
+                        .last_problem()
+                        .map(|m| format!(": {}", m.message))
                         .unwrap_or_default()
                 );
             }
         }
-    }
-}
-
-/// The access group of a type (enumerations are accessed as integers).
-fn group(t: VarType) -> VarType {
-    match t {
-        VarType::Enumeration => VarType::Integer,
-        other => other,
     }
 }

@@ -1,7 +1,8 @@
-//! CSV output (SPEC §1): header `time,<component>.<variable>,...`, one row per
+//! CSV output: header `time,<component>.<variable>,...`, one row per
 //! communication point, `.` decimal separator, every Real in the shortest text that
 //! reads back to the same f64 (`ryu`; e.g. `0.05`, `-40.019487185716294`, `1e-7`),
-//! Integers as integers, Booleans as 0/1.
+//! Integers as integers, Booleans as 0/1, Strings as text (quoted where they contain a
+//! comma, a quote or a line break).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -9,7 +10,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use crate::master::{Column, Recording};
+use crate::recording::{Column, Recording};
 
 /// Write `rec` as CSV to `path` (parent directories are created).
 pub fn write_csv(rec: &Recording, path: &Path) -> Result<()> {
@@ -44,11 +45,23 @@ pub fn write_to(rec: &Recording, w: &mut impl Write) -> std::io::Result<()> {
                 Column::Real(v) => w.write_all(f.format(v[k]).as_bytes())?,
                 Column::Integer(v) => w.write_all(i.format(v[k]).as_bytes())?,
                 Column::Boolean(v) => w.write_all(if v[k] { b"1" } else { b"0" })?,
+                Column::String { index, values } => write_text(w, &values[index[k] as usize])?,
             }
         }
         w.write_all(b"\n")?;
     }
     Ok(())
+}
+
+/// A String cell: as is, or quoted (RFC 4180) when it holds a comma, quote or line break.
+fn write_text(w: &mut impl Write, s: &str) -> std::io::Result<()> {
+    if s.contains([',', '"', '\n', '\r']) {
+        w.write_all(b"\"")?;
+        w.write_all(s.replace('"', "\"\"").as_bytes())?;
+        w.write_all(b"\"")
+    } else {
+        w.write_all(s.as_bytes())
+    }
 }
 
 #[cfg(test)]

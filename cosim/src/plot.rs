@@ -16,13 +16,15 @@ use anyhow::{Context, Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::master::Recording;
+use crate::recording::Recording;
 use crate::report::last_period;
 use crate::system::{Node, System};
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
-fn register_font() {
+/// Register the embedded DejaVu Sans as plotters' "sans-serif" (once per process); every
+/// chart of the workspace draws its text with it.
+pub fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
@@ -211,7 +213,8 @@ pub fn write_png(
 
 /// Write an RGB buffer as a PNG, creating the directory. Plots are a few flat colours:
 /// adaptive filtering + best deflate make them ~10x smaller.
-pub(crate) fn save_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> {
+/// Write an RGB buffer as a compressed PNG (shared by every chart of the workspace).
+pub fn save_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> {
     if let Some(dir) = path.parent()
         && !dir.as_os_str().is_empty()
     {

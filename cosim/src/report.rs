@@ -7,7 +7,7 @@
 
 use std::fmt::Write;
 
-use crate::master::Recording;
+use crate::recording::Recording;
 use crate::system::System;
 
 /// Errors of one tracking pair.

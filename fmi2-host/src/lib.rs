@@ -15,9 +15,13 @@
 
 pub mod archive;
 pub mod description;
+pub mod fmu;
 pub mod instance;
 pub mod library;
 pub mod logger;
 pub mod raw;
 
 pub use fmi2_types::{Causality, Initial, VarType, Variability, ffi};
+pub use fmu::{Fmu, FmuError, OpenOptions, read_description};
+pub use instance::{CallError, CallResult, Instance, StepStatus};
+pub use logger::{LogRecord, Logger};

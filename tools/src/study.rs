@@ -1,5 +1,5 @@
 //! `cosim study`: the paper's experiments, the robust mode, the harmonics and Laguerre
-//! studies, each as co-simulations of the two FMUs (system files in `cosim/systems/`,
+//! studies, each as co-simulations of the two FMUs (system files in `systems/`,
 //! with `--set`-style overrides) plus the design analysis of [`crate::analyze`].
 //!
 //! Every figure is a PNG in the output directory; every table is Markdown (all of them in
@@ -30,9 +30,10 @@ use crate::analyze::{
     sigma_panels,
 };
 use crate::figures::{Legend, Panel, Series, Style, write_figure};
-use crate::master::{self, Recording, RunOptions};
-use crate::model::ModelInfo;
-use crate::system::{self, Overrides, Source, System};
+use cosim::master::{self, RunOptions};
+use cosim::model::ModelInfo;
+use cosim::recording::Recording;
+use cosim::system::{self, Overrides, Source, System};
 
 /// Which study to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -60,7 +61,7 @@ pub struct Options {
     pub csv: bool,
 }
 
-/// The system files of the study (embedded; FMU paths relative to `cosim/systems/`).
+/// The system files of the study (embedded; FMU paths relative to `systems/`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Sys {
     Paper,
@@ -71,12 +72,12 @@ enum Sys {
 impl Sys {
     fn file(self) -> (&'static str, &'static str) {
         match self {
-            Sys::Paper => ("paper.toml", include_str!("../systems/paper.toml")),
+            Sys::Paper => ("paper.toml", include_str!("../../systems/paper.toml")),
             Sys::PaperNoise => (
                 "paper_noise.toml",
-                include_str!("../systems/paper_noise.toml"),
+                include_str!("../../systems/paper_noise.toml"),
             ),
-            Sys::Robust => ("robust.toml", include_str!("../systems/robust.toml")),
+            Sys::Robust => ("robust.toml", include_str!("../../systems/robust.toml")),
         }
     }
 }
@@ -312,7 +313,7 @@ impl Study {
         }
         let (file, text) = sys.file();
         let src = Source {
-            name: format!("cosim/systems/{file}"),
+            name: format!("systems/{file}"),
             text,
             base_dir: self.root.join("cosim").join("systems"),
         };
@@ -330,7 +331,7 @@ impl Study {
                 progress: false,
             },
         )?;
-        let mut command = format!("cosim run cosim/systems/{file}");
+        let mut command = format!("cosim run systems/{file}");
         for s in settings {
             let _ = write!(command, " --set {s}");
         }
@@ -341,7 +342,7 @@ impl Study {
             let name = format!("run-{}", self.runs.len() + 1);
             let path = self.opts.out.join("runs").join(format!("{name}.csv"));
             std::fs::create_dir_all(path.parent().unwrap())?;
-            crate::output::write_csv(&outcome.recording, &path)?;
+            cosim::output::write_csv(&outcome.recording, &path)?;
             eprintln!("  {} ← {command}", path.display());
         }
         let run = Rc::new(Run {
@@ -519,7 +520,7 @@ impl Study {
                 let mut sys = run.sys.clone();
                 sys.name = title.into();
                 let path = self.figure(file);
-                crate::plot::write_png(&sys, &run.rec, Some(20.0), false, &path)?;
+                cosim::plot::write_png(&sys, &run.rec, Some(20.0), false, &path)?;
                 self.fragment(&format!("cmd-{file}"), format!("`{}`", run.command));
             }
             nominal.push((rob, rms, a));
@@ -587,7 +588,7 @@ impl Study {
                     "Figure 4 analogue: rob = 1e3 on the plant with input gain 0.93 (20 periods)"
                         .into();
                 let path = self.figure("fig4-rob1e3-gain093.png");
-                crate::plot::write_png(&sys, &run.rec, Some(20.0), true, &path)?;
+                cosim::plot::write_png(&sys, &run.rec, Some(20.0), true, &path)?;
                 self.fragment("cmd-fig4", format!("`{} --plot all`", run.command));
             }
             perturbed.push((rob, a));
@@ -901,7 +902,7 @@ impl Study {
             "Robust configuration (modal K = 40, harmonic weighting), nominal arm, 20th period"
                 .into();
         let path = self.figure("robust-period20.png");
-        crate::plot::write_png(&sys, &run.rec, Some(20.0), false, &path)?;
+        cosim::plot::write_png(&sys, &run.rec, Some(20.0), false, &path)?;
         self.fragment("cmd-robust", format!("`{}`", run.command));
 
         let mut curves = [Vec::new(), Vec::new()];

@@ -1,24 +1,16 @@
 //! Generic line and scatter charts for the study and the design analysis (`cosim study`,
 //! `cosim analyze`): panels with linear or logarithmic axes, vertical markers (the
 //! harmonic frequencies of a sensitivity plot), dashed lines and scatter points (pole
-//! maps). The font is the DejaVu Sans embedded in the binary, as in [`crate::plot`].
+//! maps). The font is the DejaVu Sans embedded in the binary, as in `cosim::plot`, registered there once.
 
 use std::path::Path;
-use std::sync::Once;
 
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-
-fn register_font() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
-}
+use cosim::plot::register_font;
 
 /// A qualitative palette (matplotlib's tab10).
 pub const PALETTE: [RGBColor; 7] = [
@@ -165,7 +157,7 @@ pub fn write_figure(
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
-    crate::plot::save_png(path, &buf, width, height)
+    cosim::plot::save_png(path, &buf, width, height)
 }
 
 /// Data range of the panel's series on one axis (finite values, positive on a log axis).

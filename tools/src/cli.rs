@@ -82,7 +82,7 @@ pub fn analyze(root: &Path, a: AnalyzeArgs) -> Result<ExitCode> {
     let fmu = setup.fmu_settings();
     if !fmu.is_empty() {
         println!(
-            "\nthe same loop through the FMUs: cosim run cosim/systems/paper.toml{}",
+            "\nthe same loop through the FMUs: cosim run systems/paper.toml{}",
             fmu.iter()
                 .map(|s| format!(" --set {s}"))
                 .collect::<String>()

@@ -1,0 +1,205 @@
+//! The co-simulation functions: the step, its cancellation, input/output derivatives and
+//! the status queries.
+
+use fmi2_types::ffi::*;
+
+use super::common::status_string;
+use super::{CallError, CallResult, Instance};
+
+/// How a `fmi2DoStep` ended when it did not fail.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepStatus {
+    /// `fmi2OK`.
+    Ok,
+    /// `fmi2Warning` (the step was taken; the FMU logged why).
+    Warning,
+    /// `fmi2Discard`: the step was not (fully) taken; ask `fmi2GetRealStatus(
+    /// fmi2LastSuccessfulTime)` how far it got.
+    Discard,
+    /// `fmi2Pending`: an asynchronous step is still running.
+    Pending,
+}
+
+/// The `fmi2StatusKind` to query.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StatusKind {
+    /// `fmi2DoStepStatus`.
+    DoStepStatus,
+    /// `fmi2PendingStatus`.
+    PendingStatus,
+    /// `fmi2LastSuccessfulTime`.
+    LastSuccessfulTime,
+    /// `fmi2Terminated`.
+    Terminated,
+}
+
+impl StatusKind {
+    fn raw(self) -> fmi2StatusKind {
+        match self {
+            StatusKind::DoStepStatus => FMI2_DO_STEP_STATUS,
+            StatusKind::PendingStatus => FMI2_PENDING_STATUS,
+            StatusKind::LastSuccessfulTime => FMI2_LAST_SUCCESSFUL_TIME,
+            StatusKind::Terminated => FMI2_TERMINATED,
+        }
+    }
+}
+
+impl Instance {
+    /// `fmi2DoStep(currentCommunicationPoint, communicationStepSize,
+    /// noSetFMUStatePriorToCurrentPoint)`. Discard and Pending are values, not errors.
+    #[inline]
+    pub fn do_step(&mut self, t: f64, h: f64, no_set_state_prior: bool) -> CallResult<StepStatus> {
+        const F: &str = "fmi2DoStep";
+        self.live(F)?;
+        // SAFETY: `c` is live.
+        let s =
+            unsafe { (self.fns.fmi2DoStep)(self.c, t, h, fmi2Boolean::from(no_set_state_prior)) };
+        match s {
+            fmi2Status::fmi2OK => Ok(StepStatus::Ok),
+            fmi2Status::fmi2Warning => Ok(StepStatus::Warning),
+            fmi2Status::fmi2Discard => Ok(StepStatus::Discard),
+            fmi2Status::fmi2Pending => Ok(StepStatus::Pending),
+            other => self.check(F, other).map(|_| StepStatus::Ok),
+        }
+    }
+
+    /// `fmi2CancelStep`.
+    pub fn cancel_step(&mut self) -> CallResult {
+        const F: &str = "fmi2CancelStep";
+        self.live(F)?;
+        let f = self.fns.fmi2CancelStep.ok_or(CallError::NotExported(F))?;
+        // SAFETY: `c` is live.
+        let s = unsafe { f(self.c) };
+        self.check(F, s)
+    }
+
+    /// `fmi2SetRealInputDerivatives(vr, order, value)`.
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vr: &[fmi2ValueReference],
+        order: &[fmi2Integer],
+        values: &[f64],
+    ) -> CallResult {
+        const F: &str = "fmi2SetRealInputDerivatives";
+        self.live(F)?;
+        let f = self
+            .fns
+            .fmi2SetRealInputDerivatives
+            .ok_or(CallError::NotExported(F))?;
+        if order.len() != vr.len() || values.len() != vr.len() {
+            return Err(CallError::Refused(F, "slices differ in length"));
+        }
+        // SAFETY: all arrays hold vr.len() elements.
+        let s = unsafe {
+            f(
+                self.c,
+                vr.as_ptr(),
+                vr.len(),
+                order.as_ptr(),
+                values.as_ptr(),
+            )
+        };
+        self.check(F, s)
+    }
+
+    /// `fmi2GetRealOutputDerivatives(vr, order, value)`.
+    pub fn get_real_output_derivatives(
+        &mut self,
+        vr: &[fmi2ValueReference],
+        order: &[fmi2Integer],
+        out: &mut [f64],
+    ) -> CallResult {
+        const F: &str = "fmi2GetRealOutputDerivatives";
+        self.live(F)?;
+        let f = self
+            .fns
+            .fmi2GetRealOutputDerivatives
+            .ok_or(CallError::NotExported(F))?;
+        if order.len() != vr.len() || out.len() != vr.len() {
+            return Err(CallError::Refused(F, "slices differ in length"));
+        }
+        // SAFETY: all arrays hold vr.len() elements.
+        let s = unsafe {
+            f(
+                self.c,
+                vr.as_ptr(),
+                vr.len(),
+                order.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        };
+        self.check(F, s)
+    }
+
+    /// `fmi2GetStatus(kind)`: the status value it reports (any integer is kept as is).
+    pub fn get_status(&mut self, kind: StatusKind) -> CallResult<fmi2Status> {
+        const F: &str = "fmi2GetStatus";
+        self.live(F)?;
+        let f = self.fns.fmi2GetStatus.ok_or(CallError::NotExported(F))?;
+        let mut v = fmi2Status(-1);
+        // SAFETY: valid out-pointer to an int-sized value.
+        let s = unsafe { f(self.c, kind.raw(), &mut v) };
+        self.check(F, s)?;
+        Ok(v)
+    }
+
+    /// `fmi2GetRealStatus(kind)` (e.g. the last successful time after a discard).
+    pub fn get_real_status(&mut self, kind: StatusKind) -> CallResult<f64> {
+        const F: &str = "fmi2GetRealStatus";
+        self.live(F)?;
+        let f = self
+            .fns
+            .fmi2GetRealStatus
+            .ok_or(CallError::NotExported(F))?;
+        let mut v = f64::NAN;
+        // SAFETY: valid out-pointer.
+        let s = unsafe { f(self.c, kind.raw(), &mut v) };
+        self.check(F, s)?;
+        Ok(v)
+    }
+
+    /// `fmi2GetIntegerStatus(kind)`.
+    pub fn get_integer_status(&mut self, kind: StatusKind) -> CallResult<i32> {
+        const F: &str = "fmi2GetIntegerStatus";
+        self.live(F)?;
+        let f = self
+            .fns
+            .fmi2GetIntegerStatus
+            .ok_or(CallError::NotExported(F))?;
+        let mut v = 0;
+        // SAFETY: valid out-pointer.
+        let s = unsafe { f(self.c, kind.raw(), &mut v) };
+        self.check(F, s)?;
+        Ok(v)
+    }
+
+    /// `fmi2GetBooleanStatus(kind)` (e.g. whether the slave wants to terminate).
+    pub fn get_boolean_status(&mut self, kind: StatusKind) -> CallResult<bool> {
+        const F: &str = "fmi2GetBooleanStatus";
+        self.live(F)?;
+        let f = self
+            .fns
+            .fmi2GetBooleanStatus
+            .ok_or(CallError::NotExported(F))?;
+        let mut v = 0;
+        // SAFETY: valid out-pointer.
+        let s = unsafe { f(self.c, kind.raw(), &mut v) };
+        self.check(F, s)?;
+        Ok(v != 0)
+    }
+
+    /// `fmi2GetStringStatus(kind)` (a NULL string is `None`).
+    pub fn get_string_status(&mut self, kind: StatusKind) -> CallResult<Option<String>> {
+        const F: &str = "fmi2GetStringStatus";
+        self.live(F)?;
+        let f = self
+            .fns
+            .fmi2GetStringStatus
+            .ok_or(CallError::NotExported(F))?;
+        let mut v: fmi2String = std::ptr::null();
+        // SAFETY: valid out-pointer.
+        let s = unsafe { f(self.c, kind.raw(), &mut v) };
+        self.check(F, s)?;
+        Ok(status_string(v))
+    }
+}

@@ -3,9 +3,10 @@ pythonfmu 0.7 sets canHandleVariableCommunicationStepSize="false" (there is no c
 attribute for it; FmuBuilder.build_FMU(..., canHandleVariableCommunicationStepSize=False)
 is the same from Python).
 
-It also enforces it: a step of any other size than the first one fails (fmi2Error), so a
-master that ignored the flag and took a short last step would fail at run time (exit 1)
-instead of refusing up front (exit 2).
+It also enforces it: a step of any other size than the first one fails (do_step returns
+False, which pythonfmu reports as fmi2Discard, with an error logged), so a master that
+ignored the flag and took a short last step would fail at run time (exit 1) instead of
+refusing up front (exit 2).
 
     y <- y + h * u,   n <- n + 1
 """

@@ -213,12 +213,16 @@ fn type_and_causality_mismatch() {
         &m,
         6,
         &[
-            "C.n is an output",
-            "must end at an input",
-            "inputs of C: x, k",
+            "C.n is a discrete output",
+            "must end at an input or a tunable parameter",
+            "those of C: x, k",
         ],
     );
-    has(&m, 7, &["C.z is a local", "must end at an input"]);
+    has(
+        &m,
+        7,
+        &["C.z is a continuous local", "must end at an input"],
+    );
 }
 
 #[test]
@@ -269,11 +273,24 @@ fn steps_the_fmus_cannot_take() {
         m.contains("--step 0.03: F cannot take the communication step 0.03 s"),
         "{m}"
     );
-    let m = c.err(&format!("stop = 1.0\nstep = 0.3\n{PLANT}"));
+    // Not a whole number of steps: a shorter last step for an FMU that takes variable
+    // steps, ending exactly at the stop time ...
+    let s = c.ok(&format!("stop = 1.0\nstep = 0.3\n{PLANT}"));
+    assert_eq!(s.n_steps, 4);
+    assert_eq!(s.time(3), 3.0 * 0.3);
+    assert_eq!(s.time(4), 1.0);
+    assert_eq!(s.step_len(2), 0.3);
+    assert!((s.step_len(3) - 0.1).abs() < 1e-15, "{}", s.step_len(3));
+    // ... refused for one that cannot.
+    let m = c.err(&format!("stop = 1.05\nstep = 0.1\n{fixed}"));
     has(
         &m,
         2,
-        &["stop − start = 1 s is not a whole number of steps of 0.3 s"],
+        &[
+            "stop − start = 1.05 s is not a whole number of steps of 0.1 s",
+            "F cannot take the shorter last step",
+            "canHandleVariableCommunicationStepSize=\"false\"",
+        ],
     );
     let m = c.err(&format!("stop = 1.0\nstep = -0.1\n{PLANT}"));
     has(&m, 2, &["step = -0.1 must be finite and > 0"]);

@@ -173,9 +173,18 @@ fn open(path: &Path) -> Result<libloading::Library, LoadError> {
     })
 }
 
-/// The loader's own text (libloading wraps `dlerror()`'s message in its Display).
+/// The loader's own text: libloading's summary and `dlerror()`'s message (its source),
+/// which names a missing dependency or symbol.
 fn loader_message(e: &libloading::Error) -> String {
-    e.to_string()
+    use std::error::Error as _;
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
+    }
+    s
 }
 
 fn get<T: Copy>(lib: &libloading::Library, name: &str) -> Option<T> {

@@ -229,7 +229,7 @@ fn full_run_and_values() {
         api::free_instance::<M>(c);
     }
     assert!(
-        rec.records().iter().all(|r| r.status == 0),
+        rec.records().iter().all(|r| r.status.0 == 0),
         "{}",
         rec.dump()
     );

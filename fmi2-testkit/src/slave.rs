@@ -6,7 +6,7 @@
 use std::ffi::CString;
 
 use crate::{Fmi2Library, Recorder};
-use fmi2_slave::ffi::*;
+use fmi2_host::ffi::*;
 
 /// The exports a co-simulation host needs per step, plus instantiation.
 #[derive(Clone, Copy)]

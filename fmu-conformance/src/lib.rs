@@ -79,18 +79,8 @@ pub fn fmu_path(w: Which) -> PathBuf {
 
 const HINT: &str = "build and package the FMUs first: `cargo run --release -- package` (tests/run.sh does this before `cargo test`)";
 
-/// Base type of a variable as declared in modelDescription.xml.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Ty {
-    /// `<Real>`.
-    Real,
-    /// `<Integer>`.
-    Integer,
-    /// `<Boolean>`.
-    Boolean,
-    /// `<String>`.
-    String,
-}
+/// Base type of a variable (the shared FMI enum).
+pub use fmi2_host::VarType as Ty;
 
 /// One `<ScalarVariable>`.
 #[derive(Clone, Debug, PartialEq)]
@@ -136,98 +126,33 @@ pub struct ModelDescription {
     pub variables: Vec<Var>,
 }
 
-fn unescape(s: &str) -> String {
-    s.replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&quot;", "\"")
-        .replace("&apos;", "'")
-        .replace("&amp;", "&")
-}
-
-/// The attributes of the element starting at `tag` (just after the element name).
-fn attributes(tag: &str) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    let mut rest = tag;
-    while let Some(eq) = rest.find("=\"") {
-        let key = rest[..eq]
-            .rsplit(|c: char| c.is_whitespace())
-            .next()
-            .unwrap_or("")
-            .to_string();
-        let after = &rest[eq + 2..];
-        let Some(end) = after.find('"') else { break };
-        out.push((key, unescape(&after[..end])));
-        rest = &after[end + 1..];
-    }
-    out
-}
-
-fn attr<'a>(attrs: &'a [(String, String)], key: &str) -> Option<&'a str> {
-    attrs
-        .iter()
-        .find(|(k, _)| k == key)
-        .map(|(_, v)| v.as_str())
-}
-
 impl ModelDescription {
     /// Parse the subset of modelDescription.xml the suites use.
     pub fn parse(xml: &str) -> Result<ModelDescription, String> {
-        let root_start = xml
-            .find("<fmiModelDescription")
-            .ok_or("no <fmiModelDescription>")?;
-        let root_end = xml[root_start..].find('>').ok_or("unterminated root")? + root_start;
-        let root = attributes(&xml[root_start..root_end]);
-        let guid = attr(&root, "guid").ok_or("no guid")?.to_string();
-        let cs_start = xml.find("<CoSimulation").ok_or("no <CoSimulation>")?;
-        let cs_end = xml[cs_start..]
-            .find('>')
-            .ok_or("unterminated CoSimulation")?
-            + cs_start;
-        let model_identifier = attr(&attributes(&xml[cs_start..cs_end]), "modelIdentifier")
-            .ok_or("no modelIdentifier")?
-            .to_string();
-        let mut variables = Vec::new();
-        let mut rest = xml;
-        while let Some(p) = rest.find("<ScalarVariable ") {
-            let block_end = rest[p..]
-                .find("</ScalarVariable>")
-                .ok_or("unterminated ScalarVariable")?
-                + p;
-            let block = &rest[p..block_end];
-            let head_end = block.find('>').ok_or("bad ScalarVariable")?;
-            let a = attributes(&block[..head_end]);
-            let body = &block[head_end + 1..];
-            let (ty, tpos) = [
-                (Ty::Real, "<Real"),
-                (Ty::Integer, "<Integer"),
-                (Ty::Boolean, "<Boolean"),
-                (Ty::String, "<String"),
-            ]
-            .into_iter()
-            .find_map(|(t, s)| body.find(s).map(|i| (t, i + s.len())))
-            .ok_or("ScalarVariable without a type element")?;
-            let tend = body[tpos..].find('>').ok_or("bad type element")? + tpos;
-            let ta = attributes(&body[tpos..tend]);
-            let name = attr(&a, "name").ok_or("variable without name")?.to_string();
-            let vr = attr(&a, "valueReference")
-                .ok_or("variable without valueReference")?
-                .parse()
-                .map_err(|e| format!("{name}: valueReference: {e}"))?;
-            variables.push(Var {
-                name,
-                vr,
-                ty,
-                causality: attr(&a, "causality").unwrap_or("local").to_string(),
-                variability: attr(&a, "variability").unwrap_or("continuous").to_string(),
-                start: attr(&ta, "start").map(str::to_string),
-                min: attr(&ta, "min").and_then(|s| s.parse().ok()),
-                max: attr(&ta, "max").and_then(|s| s.parse().ok()),
-            });
-            rest = &rest[block_end..];
-        }
+        let md = fmi2_host::description::ModelDescription::parse(xml).map_err(|e| e.to_string())?;
+        let model_identifier = md
+            .co_simulation
+            .as_ref()
+            .ok_or("no <CoSimulation>")?
+            .model_identifier
+            .clone();
+        let variables = md
+            .model_variables
+            .iter()
+            .map(|v| Var {
+                name: v.name.clone(),
+                vr: v.value_reference,
+                ty: v.ty(),
+                causality: v.causality.xml_name().to_string(),
+                variability: v.variability.xml_name().to_string(),
+                start: v.start_text(),
+                min: v.min(),
+                max: v.max(),
+            })
+            .collect();
         Ok(ModelDescription {
             model_identifier,
-            guid,
+            guid: md.guid.clone(),
             variables,
         })
     }

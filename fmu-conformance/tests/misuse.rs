@@ -602,7 +602,7 @@ fn cases() -> Vec<Case> {
                         ensure!(
                             rec.records()
                                 .iter()
-                                .all(|r| r.status == 3 && r.category == "logStatusError"),
+                                .all(|r| r.status.0 == 3 && r.category == "logStatusError"),
                             "{}",
                             rec.dump()
                         );
@@ -781,7 +781,7 @@ fn cases() -> Vec<Case> {
                             let recs = inst.rec.records();
                             ensure!(
                                 recs.iter()
-                                    .all(|r| r.status == 3 && r.category == "logStatusError"),
+                                    .all(|r| r.status.0 == 3 && r.category == "logStatusError"),
                                 "{}",
                                 inst.dump()
                             );
@@ -820,11 +820,13 @@ fn cases() -> Vec<Case> {
                             let vr = bad.unwrap_or(fmu.md.vr_end());
                             let st = match (setter, ty) {
                                 (false, Ty::Real) => inst.get_real(&[vr]).0,
-                                (false, Ty::Integer) => inst.get_integer(&[vr]).0,
+                                (false, Ty::Integer | Ty::Enumeration) => inst.get_integer(&[vr]).0,
                                 (false, Ty::Boolean) => inst.get_boolean(&[vr]).0,
                                 (false, Ty::String) => inst.get_string(&[vr]).0,
                                 (true, Ty::Real) => inst.set_real(&[vr], &[0.0]),
-                                (true, Ty::Integer) => inst.set_integer(&[vr], &[0]),
+                                (true, Ty::Integer | Ty::Enumeration) => {
+                                    inst.set_integer(&[vr], &[0])
+                                }
                                 (true, Ty::Boolean) => inst.set_boolean(&[vr], &[false]),
                                 (true, Ty::String) => inst.set_string(&[vr], &["x"]),
                             };
@@ -856,11 +858,11 @@ fn cases() -> Vec<Case> {
                         let vr = fmu.md.variables.iter().find(|v| v.ty != ty).unwrap().vr;
                         let st = match (setter, ty) {
                             (false, Ty::Real) => inst.get_real(&[vr]).0,
-                            (false, Ty::Integer) => inst.get_integer(&[vr]).0,
+                            (false, Ty::Integer | Ty::Enumeration) => inst.get_integer(&[vr]).0,
                             (false, Ty::Boolean) => inst.get_boolean(&[vr]).0,
                             (false, Ty::String) => inst.get_string(&[vr]).0,
                             (true, Ty::Real) => inst.set_real(&[vr], &[0.0]),
-                            (true, Ty::Integer) => inst.set_integer(&[vr], &[0]),
+                            (true, Ty::Integer | Ty::Enumeration) => inst.set_integer(&[vr], &[0]),
                             (true, Ty::Boolean) => inst.set_boolean(&[vr], &[false]),
                             (true, Ty::String) => inst.set_string(&[vr], &["x"]),
                         };
@@ -905,7 +907,7 @@ fn cases() -> Vec<Case> {
                                         1,
                                         if nv { ptr::null_mut() } else { r.as_mut_ptr() },
                                     ),
-                                    (false, Ty::Integer) => (lib.fmi2GetInteger)(
+                                    (false, Ty::Integer | Ty::Enumeration) => (lib.fmi2GetInteger)(
                                         inst.c,
                                         vp,
                                         1,
@@ -929,7 +931,7 @@ fn cases() -> Vec<Case> {
                                         1,
                                         if nv { ptr::null() } else { r.as_ptr() },
                                     ),
-                                    (true, Ty::Integer) => (lib.fmi2SetInteger)(
+                                    (true, Ty::Integer | Ty::Enumeration) => (lib.fmi2SetInteger)(
                                         inst.c,
                                         vp,
                                         1,
@@ -971,7 +973,7 @@ fn cases() -> Vec<Case> {
                                 (false, Ty::Real) => {
                                     (lib.fmi2GetReal)(c, ptr::null(), 0, ptr::null_mut())
                                 }
-                                (false, Ty::Integer) => {
+                                (false, Ty::Integer | Ty::Enumeration) => {
                                     (lib.fmi2GetInteger)(c, ptr::null(), 0, ptr::null_mut())
                                 }
                                 (false, Ty::Boolean) => {
@@ -983,7 +985,7 @@ fn cases() -> Vec<Case> {
                                 (true, Ty::Real) => {
                                     (lib.fmi2SetReal)(c, ptr::null(), 0, ptr::null())
                                 }
-                                (true, Ty::Integer) => {
+                                (true, Ty::Integer | Ty::Enumeration) => {
                                     (lib.fmi2SetInteger)(c, ptr::null(), 0, ptr::null())
                                 }
                                 (true, Ty::Boolean) => {
@@ -1741,7 +1743,9 @@ fn cases() -> Vec<Case> {
 fn set_start(inst: &Instance<'_>, v: &Var) -> fmi2Status {
     match v.ty {
         Ty::Real => inst.set_real(&[v.vr], &[v.start_f64().unwrap_or(0.0)]),
-        Ty::Integer => inst.set_integer(&[v.vr], &[v.start_f64().unwrap_or(0.0) as i32]),
+        Ty::Integer | Ty::Enumeration => {
+            inst.set_integer(&[v.vr], &[v.start_f64().unwrap_or(0.0) as i32])
+        }
         Ty::Boolean => inst.set_boolean(&[v.vr], &[v.start_f64() == Some(1.0)]),
         Ty::String => inst.set_string(&[v.vr], &[v.start.as_deref().unwrap_or("")]),
     }

@@ -163,7 +163,7 @@ fn start_val(v: &Var) -> Val {
     let s = v.start.as_deref().unwrap_or("");
     match v.ty {
         Ty::Real => Val::R(s.parse::<f64>().unwrap_or(0.0).to_bits()),
-        Ty::Integer => Val::I(s.parse().unwrap_or(0)),
+        Ty::Integer | Ty::Enumeration => Val::I(s.parse().unwrap_or(0)),
         Ty::Boolean => Val::B(s == "true"),
         Ty::String => Val::S(s.to_string()),
     }
@@ -292,17 +292,17 @@ impl<'a> Runner<'a> {
     fn check_log(&self, fname: &str, s: fmi2Status) -> Result<Vec<LogRecord>, String> {
         let recs = self.inst.rec.take();
         for r in &recs {
-            if r.status == 4 || r.message.contains("panic") {
+            if r.status.0 == 4 || r.message.contains("panic") {
                 return Err(format!("fatal or panic: {}", r.message));
             }
-            if r.status == 1 && !r.message.contains("QP failed") {
+            if r.status.0 == 1 && !r.message.contains("QP failed") {
                 return Err(format!("unexpected warning: {}", r.message));
             }
         }
         if s == ERR
             && !recs
                 .iter()
-                .any(|r| r.status == 3 && r.message.contains(fname))
+                .any(|r| r.status.0 == 3 && r.message.contains(fname))
         {
             return Err(format!(
                 "{fname} returned fmi2Error without a logged error naming it: {recs:?}"
@@ -433,7 +433,7 @@ impl<'a> Runner<'a> {
                     .zip(items)
                     .map(|(&vr, (_, x))| match ty {
                         Ty::Real => Val::R(real_pool(*x, var(vr)).to_bits()),
-                        Ty::Integer => Val::I(int_pool(*x, var(vr))),
+                        Ty::Integer | Ty::Enumeration => Val::I(int_pool(*x, var(vr))),
                         _ => Val::S(STRINGS[*x as usize % STRINGS.len()].to_string()),
                     })
                     .collect();
@@ -451,7 +451,7 @@ impl<'a> Runner<'a> {
                             .collect();
                         self.inst.set_real(&vrs, &xs)
                     }
-                    Ty::Integer => {
+                    Ty::Integer | Ty::Enumeration => {
                         let xs: Vec<i32> = vals
                             .iter()
                             .map(|v| if let Val::I(i) = v { *i } else { 0 })
@@ -469,7 +469,7 @@ impl<'a> Runner<'a> {
                 count(1);
                 let fname = match ty {
                     Ty::Real => "fmi2SetReal",
-                    Ty::Integer => "fmi2SetInteger",
+                    Ty::Integer | Ty::Enumeration => "fmi2SetInteger",
                     _ => "fmi2SetString",
                 };
                 self.check_set(fname, s, ty, &vrs, &vals)?;
@@ -493,7 +493,7 @@ impl<'a> Runner<'a> {
                         let (s, v) = self.inst.get_real(&vrs);
                         (s, v.into_iter().map(|x| Val::R(x.to_bits())).collect())
                     }
-                    Ty::Integer => {
+                    Ty::Integer | Ty::Enumeration => {
                         let (s, v) = self.inst.get_integer(&vrs);
                         (s, v.into_iter().map(Val::I).collect())
                     }

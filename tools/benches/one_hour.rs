@@ -9,14 +9,15 @@ use std::path::Path;
 use cosim::master::{self, RunOptions};
 use cosim::model::ModelInfo;
 use cosim::output;
-use cosim::system::{self, DEFAULT_SYSTEM, Overrides, Source};
+use cosim::system::{self, Overrides, Source};
 use criterion::{Criterion, criterion_group, criterion_main};
+use prc_fmu::demo::DEFAULT_SYSTEM;
 
 fn one_hour(c: &mut Criterion) {
-    let root = cosim::package::workspace_root();
+    let root = prc_fmu::package::workspace_root();
     let fmus = root.join("target").join("fmu");
     if !fmus.join("PrcController.fmu").exists() || !fmus.join("ArmPlant.fmu").exists() {
-        cosim::package::package_all(&root, &fmus).expect("packaging the FMUs");
+        prc_fmu::package::package_all(&root, &fmus).expect("packaging the FMUs");
     }
     let src = Source {
         name: "default system".into(),

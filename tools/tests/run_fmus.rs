@@ -5,10 +5,12 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Instant;
 
-use cosim::master::{self, Column, RunOptions};
+use cosim::master::{self, RunOptions};
 use cosim::model::ModelInfo;
+use cosim::output;
+use cosim::recording::{self as rec_mod, Column};
 use cosim::system::{self, Overrides, Source, System};
-use cosim::{output, package};
+use prc_fmu::package;
 
 fn fmu_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
@@ -43,7 +45,7 @@ fn with_signal(csv: &str) -> tempfile::TempDir {
     d
 }
 
-fn real<'a>(rec: &'a master::Recording, name: &str) -> &'a [f64] {
+fn real<'a>(rec: &'a rec_mod::Recording, name: &str) -> &'a [f64] {
     rec.column(name).and_then(Column::as_real).unwrap()
 }
 

@@ -410,7 +410,8 @@ impl Validator {
                 }
             }
             let ft = sys.node_type(from);
-            if ft != tt {
+            // Enumerations travel as Integers (fmi2GetInteger/fmi2SetInteger).
+            if ft.access() != tt.access() {
                 self.err(
                     loc.clone(),
                     format!(

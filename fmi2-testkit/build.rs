@@ -1,7 +1,0 @@
-fn main() {
-    println!("cargo:rerun-if-changed=src/logger.c");
-    cc::Build::new()
-        .file("src/logger.c")
-        .warnings(true)
-        .compile("fmi2_testkit_logger");
-}

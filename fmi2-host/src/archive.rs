@@ -1,1 +1,0 @@
-//! Opening FMU archives and unpacked FMU folders.

@@ -237,3 +237,51 @@ fn the_defaults_are_documented_values() {
     assert_eq!(d.max_total_size, 4 << 30);
     assert_eq!(d.temp_parent, None);
 }
+
+/// Byte flips and truncations of a valid FMU: extraction never panics, every refusal
+/// names the archive, and nothing is left in the temporary parent.
+#[test]
+fn mutated_archives_never_panic_nor_leak() {
+    use proptest::sample::Index;
+    use proptest::test_runner::{Config, RngSeed, TestRunner};
+
+    let sb = Sandbox::new();
+    let good = valid_fmu();
+    let config = Config {
+        cases: 400,
+        rng_seed: RngSeed::Fixed(0xf3a1),
+        failure_persistence: None,
+        ..Config::default()
+    };
+    let strategy = (
+        proptest::collection::vec(
+            (
+                proptest::prelude::any::<Index>(),
+                proptest::prelude::any::<u8>(),
+            ),
+            1..8,
+        ),
+        proptest::option::of(proptest::prelude::any::<Index>()),
+    );
+    let mut runner = TestRunner::new(config);
+    let result = runner.run(&strategy, |(flips, cut)| {
+        let mut bytes = good.clone();
+        for (i, b) in flips {
+            let at = i.index(bytes.len());
+            bytes[at] = b;
+        }
+        if let Some(c) = cut {
+            bytes.truncate(c.index(bytes.len()));
+        }
+        let p = sb.write("m.fmu", &bytes);
+        match FmuDir::open_with(&p, &sb.limits()) {
+            Ok(fmu) => drop(fmu),
+            Err(e) => proptest::prop_assert!(e.to_string().contains("m.fmu"), "{}", e),
+        }
+        proptest::prop_assert!(sb.leftovers().is_empty());
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}

@@ -35,7 +35,8 @@ struct Planned {
 ///
 /// Files get mode 0644, or 0755 under `binaries/` (the FMU's shared libraries); the
 /// archive's own permission bits are ignored, so nothing becomes setuid or writable by
-/// others. Symbolic links and special files are refused.
+/// others. Symbolic links and special files are refused. Existing files in `dest` are
+/// never overwritten (an entry clashing with one is an error).
 pub fn extract_zip(
     archive: &Path,
     dest: &Path,

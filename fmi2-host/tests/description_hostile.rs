@@ -223,3 +223,42 @@ fn garbage_and_empty_input() {
         assert!(!e.message.is_empty());
     }
 }
+
+#[test]
+fn a_large_model_is_read_in_linear_time() {
+    // 50 000 inputs and 50 000 outputs, each output depending on its input: a reader
+    // with a quadratic step (line numbers, lookups, structure checks) takes minutes.
+    let n = 50_000;
+    let mut vars = String::new();
+    let mut outs = String::new();
+    for i in 0..n {
+        vars.push_str(&format!(
+            "<ScalarVariable name=\"u{i}\" valueReference=\"{i}\" causality=\"input\"><Real start=\"0\"/></ScalarVariable>\n"
+        ));
+    }
+    for i in 0..n {
+        vars.push_str(&format!(
+            "<ScalarVariable name=\"y{i}\" valueReference=\"{}\" causality=\"output\"><Real/></ScalarVariable>\n",
+            n + i
+        ));
+        outs.push_str(&format!(
+            "<Unknown index=\"{}\" dependencies=\"{}\"/>\n",
+            n + i + 1,
+            i + 1
+        ));
+    }
+    let xml = format!(
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"Big\" guid=\"g\">\n<CoSimulation modelIdentifier=\"Big\"/>\n<ModelVariables>\n{vars}</ModelVariables>\n<ModelStructure><Outputs>\n{outs}</Outputs></ModelStructure>\n</fmiModelDescription>"
+    );
+    let t = Instant::now();
+    let md = ModelDescription::parse(&xml).expect("valid");
+    let elapsed = t.elapsed();
+    assert_eq!(md.model_variables.len(), 2 * n);
+    assert_eq!(
+        md.variable("y49999").map(|v| v.line),
+        Some(2 * n as u32 + 3)
+    );
+    let ft = md.output_feedthrough();
+    assert_eq!(ft[123], (n + 123, vec![123]));
+    assert!(elapsed < Duration::from_secs(20), "{elapsed:?}");
+}

@@ -124,6 +124,18 @@ fn read_root(
             format!("{version:?} is not supported: this reader reads FMI 2.0 (fmiVersion=\"2.0\")"),
         ));
     }
+    // The header first, so that its errors come before those of the sections.
+    let model_name = root.req_name("modelName")?;
+    let guid = root.req_name("guid")?;
+    let variable_naming_convention = root
+        .opt_enum(
+            "variableNamingConvention",
+            NamingConvention::from_xml_name,
+            &NamingConvention::ALL,
+            NamingConvention::xml_name,
+        )?
+        .unwrap_or_default();
+    let number_of_event_indicators = root.opt_u32("numberOfEventIndicators")?.unwrap_or(0);
     let mut warnings = Vec::new();
     let co_simulation = match root.child("CoSimulation")? {
         Some(cs) => Some(CoSimulation {
@@ -221,8 +233,8 @@ fn read_root(
 
     Ok(ModelDescription {
         fmi_version: version.trim().to_string(),
-        model_name: root.req_name("modelName")?,
-        guid: root.req_name("guid")?,
+        model_name,
+        guid,
         description: root.opt_string("description"),
         author: root.opt_string("author"),
         version: root.opt_string("version"),
@@ -230,15 +242,8 @@ fn read_root(
         license: root.opt_string("license"),
         generation_tool: root.opt_string("generationTool"),
         generation_date_and_time: root.opt_string("generationDateAndTime"),
-        variable_naming_convention: root
-            .opt_enum(
-                "variableNamingConvention",
-                NamingConvention::from_xml_name,
-                &NamingConvention::ALL,
-                NamingConvention::xml_name,
-            )?
-            .unwrap_or_default(),
-        number_of_event_indicators: root.opt_u32("numberOfEventIndicators")?.unwrap_or(0),
+        variable_naming_convention,
+        number_of_event_indicators,
         co_simulation,
         model_exchange,
         unit_definitions,

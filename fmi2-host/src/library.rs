@@ -302,31 +302,3 @@ impl Preloaded {
         &self.path
     }
 }
-
-/// The platform folder name under `binaries/` for this build (FMI 2.0 §2.2.1).
-pub const fn platform() -> &'static str {
-    if cfg!(all(target_os = "linux", target_pointer_width = "64")) {
-        "linux64"
-    } else if cfg!(target_os = "linux") {
-        "linux32"
-    } else if cfg!(all(target_os = "windows", target_pointer_width = "64")) {
-        "win64"
-    } else if cfg!(target_os = "windows") {
-        "win32"
-    } else if cfg!(target_os = "macos") {
-        "darwin64"
-    } else {
-        "unknown"
-    }
-}
-
-/// The shared-library file extension of this platform.
-pub const fn library_extension() -> &'static str {
-    if cfg!(target_os = "windows") {
-        "dll"
-    } else if cfg!(target_os = "macos") {
-        "dylib"
-    } else {
-        "so"
-    }
-}

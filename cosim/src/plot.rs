@@ -208,13 +208,28 @@ pub fn write_png(
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
-    save_png(path, &buf, width, height)
+    save_png(path, &buf, width, height, Compression::Fast)
 }
 
-/// Write an RGB buffer as a PNG, creating the directory. Plots are a few flat colours:
-/// adaptive filtering + best deflate make them ~10x smaller.
-/// Write an RGB buffer as a compressed PNG (shared by every chart of the workspace).
-pub fn save_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> {
+/// How hard to compress a PNG.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Compression {
+    /// Fast deflate: the plot of a run, written while the user waits.
+    Fast,
+    /// Best deflate: figures committed to the repository (several times slower).
+    Small,
+}
+
+/// Write an RGB buffer as a PNG, creating the directory (shared by every chart of the
+/// workspace). Plots are a few flat colours: adaptive filtering makes them small even
+/// with fast deflate.
+pub fn save_png(
+    path: &Path,
+    buf: &[u8],
+    width: u32,
+    height: u32,
+    compression: Compression,
+) -> Result<()> {
     if let Some(dir) = path.parent()
         && !dir.as_os_str().is_empty()
     {
@@ -225,7 +240,10 @@ pub fn save_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> 
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
-    enc.set_compression(png::Compression::Best);
+    enc.set_compression(match compression {
+        Compression::Fast => png::Compression::Default,
+        Compression::Small => png::Compression::Best,
+    });
     enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
     let mut w = enc
         .write_header()

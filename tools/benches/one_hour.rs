@@ -22,7 +22,7 @@ fn one_hour(c: &mut Criterion) {
     let src = Source {
         name: "default system".into(),
         text: DEFAULT_SYSTEM,
-        base_dir: fmus,
+        base_dir: prc_fmu::demo::base_dir(&root),
     };
     let overrides = Overrides {
         stop: Some(3600.0),

@@ -157,7 +157,7 @@ pub fn write_figure(
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
-    cosim::plot::save_png(path, &buf, width, height)
+    cosim::plot::save_png(path, &buf, width, height, cosim::plot::Compression::Small)
 }
 
 /// Data range of the panel's series on one axis (finite values, positive on a log axis).

@@ -56,7 +56,7 @@ fn default_system(root: &Path) -> DefaultSystem<'static> {
     DefaultSystem {
         text: demo::DEFAULT_SYSTEM,
         name: "systems/arm_prc.toml (embedded default)",
-        base_dir: demo::fmu_dir(root),
+        base_dir: demo::base_dir(root),
         out: root.join("results").join("demo"),
     }
 }

@@ -315,7 +315,7 @@ impl Study {
         let src = Source {
             name: format!("systems/{file}"),
             text,
-            base_dir: self.root.join("cosim").join("systems"),
+            base_dir: self.root.join("systems"),
         };
         let ov = Overrides {
             stop,

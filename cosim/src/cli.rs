@@ -4,6 +4,8 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -13,7 +15,7 @@ use crate::master::{self, RunOptions};
 use crate::model::ModelInfo;
 use crate::signal::Interpolation;
 use crate::system::{self, Overrides, SingleFmu, Source, System};
-use crate::{output, plot, report};
+use crate::{plot, report};
 
 /// What the PNG shows.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -216,11 +218,18 @@ fn run_system(
         sys.start,
         sys.stop
     );
+    let out = match out.extension().and_then(|e| e.to_str()) {
+        Some("csv" | "png") => out.with_extension(""),
+        _ => out.to_path_buf(),
+    };
+    let csv = out.with_extension("csv");
     let outcome = master::run(
         sys,
         &RunOptions {
             fmu_logging: args.fmu_logging,
             progress: true,
+            csv: Some(csv.clone()),
+            interrupt: interrupt_flag(),
         },
     )?;
     let rec = &outcome.recording;
@@ -235,14 +244,6 @@ fn run_system(
         }
         (None, _) => None,
     };
-    let out = match out.extension().and_then(|e| e.to_str()) {
-        Some("csv" | "png") => out.with_extension(""),
-        _ => out.to_path_buf(),
-    };
-    let csv = out.with_extension("csv");
-    let t_csv = Instant::now();
-    output::write_csv(rec, &csv)?;
-    let csv_time = t_csv.elapsed();
     println!(
         "wrote {} ({} rows, {} columns)",
         csv.display(),
@@ -267,6 +268,7 @@ fn run_system(
     }
     let png_time = t_png.elapsed();
     if outcome.failure.is_none()
+        && outcome.interrupted.is_none()
         && let Some(table) = report::error_table(sys, rec, period.unwrap_or(20.0))
     {
         print!("\n{}", table.render());
@@ -274,15 +276,22 @@ fn run_system(
     if verbose > 0 {
         let t = outcome.timings;
         eprintln!(
-            "[cosim] info: load {:.1} ms, initialization {:.1} ms, {} steps {:.1} ms, CSV {:.1} ms, PNG {:.1} ms, total {:.1} ms",
+            "[cosim] info: load {:.1} ms, initialization {:.1} ms, {} steps {:.1} ms (CSV written meanwhile), PNG {:.1} ms, total {:.1} ms",
             t.load.as_secs_f64() * 1e3,
             t.init.as_secs_f64() * 1e3,
             sys.n_steps,
             t.run.as_secs_f64() * 1e3,
-            csv_time.as_secs_f64() * 1e3,
             png_time.as_secs_f64() * 1e3,
             t0.elapsed().as_secs_f64() * 1e3
         );
+    }
+    if let Some(t) = outcome.interrupted {
+        eprintln!(
+            "interrupted at t = {t}: the FMUs were terminated and freed; the {} rows recorded until then are in {}",
+            rec.time.len(),
+            csv.display()
+        );
+        return Ok(ExitCode::from(130));
     }
     if let Some(f) = outcome.failure {
         eprintln!(
@@ -293,4 +302,23 @@ fn run_system(
         return Ok(ExitCode::FAILURE);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The process's SIGINT/SIGTERM flag: the first signal asks the running loop to stop at
+/// the next step boundary (the FMUs are then terminated and freed, the CSV and the plot
+/// written, exit status 130); a second one exits at once.
+fn interrupt_flag() -> Option<Arc<AtomicBool>> {
+    static FLAG: OnceLock<Option<Arc<AtomicBool>>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let f = Arc::clone(&flag);
+        ctrlc::set_handler(move || {
+            if f.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        })
+        .ok()
+        .map(|()| flag)
+    })
+    .clone()
 }

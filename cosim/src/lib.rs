@@ -21,4 +21,5 @@ pub mod recording;
 pub mod report;
 pub mod schedule;
 pub mod signal;
+pub mod stream;
 pub mod system;

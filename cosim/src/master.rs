@@ -18,6 +18,8 @@
 use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
@@ -26,6 +28,7 @@ use fmi2_host::{CallError, Fmu, Instance, Logger, OpenOptions, StepStatus};
 use crate::model::VarType;
 use crate::recording::{Column, Recording};
 use crate::signal::{self, Values};
+use crate::stream::{Kind, Streamer};
 use crate::system::{Node, Period, System, Value};
 
 /// How to run.
@@ -35,6 +38,12 @@ pub struct RunOptions {
     pub fmu_logging: bool,
     /// Show a progress bar on runs longer than a second when stdout is a terminal.
     pub progress: bool,
+    /// Write the CSV to this file while running (rows reach the file at least every
+    /// quarter second, so a crash or a kill loses at most that).
+    pub csv: Option<PathBuf>,
+    /// Stop at the next step boundary when this becomes true (e.g. set by a SIGINT or
+    /// SIGTERM handler); the run then ends like a failure, with every row so far.
+    pub interrupt: Option<Arc<AtomicBool>>,
 }
 
 /// Wall time of the phases of a run.
@@ -55,6 +64,8 @@ pub struct Outcome {
     pub recording: Recording,
     /// Why the run stopped early, if it did.
     pub failure: Option<anyhow::Error>,
+    /// The communication point where an interrupt stopped the run, if one did.
+    pub interrupted: Option<f64>,
     /// The report period in seconds (from the system's `[report]`), if resolved.
     pub period: Option<f64>,
     /// Phase timings.
@@ -200,37 +211,61 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     }
     let load = t0.elapsed();
 
-    let mut m = Machine::new(sys, comps);
+    let streamer = match &opts.csv {
+        Some(path) => Some(Streamer::start(
+            path,
+            &sys.record
+                .iter()
+                .map(|n| sys.node_name(*n))
+                .collect::<Vec<_>>(),
+            sys.record
+                .iter()
+                .map(|n| Kind::of(sys.node_type(*n)))
+                .collect(),
+        )?),
+        None => None,
+    };
+    let mut m = Machine::new(sys, comps, streamer);
     let t1 = Instant::now();
     let init = m.initialize();
     let init_time = t1.elapsed();
     let mut period = None;
     let mut failure = None;
+    let mut interrupted = None;
     let mut rows = 0;
     let t2 = Instant::now();
     match init {
         Err(f) => failure = Some(m.describe(f, "during initialization")),
         Ok(()) => {
             period = m.period();
-            match m.run_loop(opts.progress) {
+            match m.run_loop(opts.progress, opts.interrupt.as_deref()) {
                 Ok(()) => rows = sys.n_steps + 1,
-                Err((k, t, f)) => {
+                Err(Stop::Failed(k, t, f)) => {
                     rows = k;
                     failure = Some(m.describe(f, &format!("at t = {t}")));
+                }
+                Err(Stop::Interrupted(k, t)) => {
+                    rows = k;
+                    interrupted = Some(t);
                 }
             }
         }
     }
     let run_time = t2.elapsed();
     m.terminate();
+    let streamed = m.streamer.take().map(Streamer::finish);
     let mut recording = m.recording;
     recording.truncate(rows);
     // Instances are freed before their FMUs unload and remove the unpacked files.
     drop(m.comps);
     drop(fmus);
+    if let Some(Err(e)) = streamed {
+        failure.get_or_insert(e);
+    }
     Ok(Outcome {
         recording,
         failure,
+        interrupted,
         period,
         timings: Timings {
             load,
@@ -252,6 +287,13 @@ struct Machine<'s> {
     /// Recorded signal columns: (column index, signal, signal column, interpolation).
     rec_sigs: Vec<(usize, usize, usize, signal::Interpolation)>,
     recording: Recording,
+    streamer: Option<Streamer>,
+}
+
+/// Why the loop stopped early: (complete rows, communication point, …).
+enum Stop {
+    Failed(usize, f64, Failure),
+    Interrupted(usize, f64),
 }
 
 const TYPES: [VarType; 4] = [
@@ -270,7 +312,7 @@ fn bufs(ty: VarType, n: usize) -> (Vec<f64>, Vec<i32>, Vec<String>) {
 }
 
 impl<'s> Machine<'s> {
-    fn new(sys: &'s System, comps: Vec<Comp>) -> Machine<'s> {
+    fn new(sys: &'s System, comps: Vec<Comp>, streamer: Option<Streamer>) -> Machine<'s> {
         let vr_of = |n: Node| match n {
             Node::Fmu { comp, var } => sys.components[comp].info.variables[var].vr,
             Node::Signal { .. } => unreachable!("signals have no value reference"),
@@ -437,6 +479,7 @@ impl<'s> Machine<'s> {
             rec_sources,
             rec_sigs,
             recording,
+            streamer,
         }
     }
 
@@ -608,9 +651,30 @@ impl<'s> Machine<'s> {
         Ok(())
     }
 
-    /// The stepping loop; on failure, the number of complete rows, the communication
-    /// point and the failure.
-    fn run_loop(&mut self, progress: bool) -> std::result::Result<(), (usize, f64, Failure)> {
+    /// Hand row `k` to the CSV stream.
+    #[inline]
+    fn stream_row(&mut self, k: usize) {
+        let Some(st) = &mut self.streamer else {
+            return;
+        };
+        let c = st.chunk();
+        c.begin_row(self.recording.time[k]);
+        for col in &self.recording.columns {
+            match col {
+                Column::String { .. } => c.text(col.get_str(k).unwrap_or("")),
+                _ => c.num(col.get(k)),
+            }
+        }
+        st.row_done(k);
+    }
+
+    /// The stepping loop; on failure or interrupt, the number of complete rows and the
+    /// communication point.
+    fn run_loop(
+        &mut self,
+        progress: bool,
+        interrupt: Option<&AtomicBool>,
+    ) -> std::result::Result<(), Stop> {
         let sys = self.sys;
         let n = sys.n_steps;
         let started = Instant::now();
@@ -618,14 +682,18 @@ impl<'s> Machine<'s> {
         let mut bar: Option<indicatif::ProgressBar> = None;
         for k in 0..=n {
             let t = sys.time(k);
-            self.exchange(t).map_err(|f| (k, t, f))?;
-            self.record(k).map_err(|f| (k, t, f))?;
+            self.exchange(t).map_err(|f| Stop::Failed(k, t, f))?;
+            self.record(k).map_err(|f| Stop::Failed(k, t, f))?;
+            self.stream_row(k);
             if k == n {
                 break;
             }
+            if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                return Err(Stop::Interrupted(k + 1, t));
+            }
             let h = sys.step_len(k);
             for ci in 0..self.comps.len() {
-                self.step(ci, t, h).map_err(|f| (k + 1, t, f))?;
+                self.step(ci, t, h).map_err(|f| Stop::Failed(k + 1, t, f))?;
             }
             if show && k % 512 == 511 {
                 match &bar {

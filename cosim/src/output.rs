@@ -54,14 +54,20 @@ pub fn write_to(rec: &Recording, w: &mut impl Write) -> std::io::Result<()> {
 }
 
 /// A String cell: as is, or quoted (RFC 4180) when it holds a comma, quote or line break.
-fn write_text(w: &mut impl Write, s: &str) -> std::io::Result<()> {
+pub(crate) fn text_cell(out: &mut Vec<u8>, s: &str) {
     if s.contains([',', '"', '\n', '\r']) {
-        w.write_all(b"\"")?;
-        w.write_all(s.replace('"', "\"\"").as_bytes())?;
-        w.write_all(b"\"")
+        out.push(b'"');
+        out.extend_from_slice(s.replace('"', "\"\"").as_bytes());
+        out.push(b'"');
     } else {
-        w.write_all(s.as_bytes())
+        out.extend_from_slice(s.as_bytes());
     }
+}
+
+fn write_text(w: &mut impl Write, s: &str) -> std::io::Result<()> {
+    let mut b = Vec::new();
+    text_cell(&mut b, s);
+    w.write_all(&b)
 }
 
 #[cfg(test)]

@@ -40,6 +40,7 @@ fn one_hour(c: &mut Criterion) {
                 &RunOptions {
                     fmu_logging: false,
                     progress: false,
+                    ..RunOptions::default()
                 },
             )
             .expect("run");

@@ -329,6 +329,7 @@ impl Study {
             &RunOptions {
                 fmu_logging: false,
                 progress: false,
+                ..RunOptions::default()
             },
         )?;
         let mut command = format!("cosim run systems/{file}");

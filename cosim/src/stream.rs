@@ -1,0 +1,238 @@
+//! The CSV written while the run goes on: the stepping loop hands complete rows to a
+//! writer thread in chunks, so formatting the numbers runs beside the stepping (on another
+//! core) and a crash, a kill or a Ctrl-C loses at most the rows of the last second.
+//!
+//! The loop copies each recorded row into a chunk (numbers as f64 — exact for the
+//! Integers and Booleans too — and Strings into reused buffers) and sends the chunk when
+//! it is full or a quarter of a second has passed; the writer formats it (same text as
+//! [`crate::output`]), writes it with one `write` of whole lines and flushes, then sends
+//! the empty chunk back for reuse. After the first few chunks nothing is allocated.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+
+use crate::model::VarType;
+
+/// Rows per chunk.
+const CHUNK_ROWS: usize = 2048;
+/// Longest time rows wait in the loop before they are handed to the writer.
+const MAX_DELAY: Duration = Duration::from_millis(250);
+
+/// How a column's cells are written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Shortest round-trip f64.
+    Real,
+    /// An integer.
+    Integer,
+    /// 0 or 1.
+    Boolean,
+    /// Text (quoted where needed).
+    String,
+}
+
+impl Kind {
+    /// The kind of a variable of type `ty`.
+    pub fn of(ty: VarType) -> Kind {
+        match ty {
+            VarType::Real => Kind::Real,
+            VarType::Integer | VarType::Enumeration => Kind::Integer,
+            VarType::Boolean => Kind::Boolean,
+            VarType::String => Kind::String,
+        }
+    }
+}
+
+/// Rows on their way to the writer.
+#[derive(Default)]
+pub struct Chunk {
+    rows: usize,
+    time: Vec<f64>,
+    nums: Vec<f64>,
+    strs: Vec<String>,
+    nstr: usize,
+}
+
+impl Chunk {
+    /// Start a row at time `t`.
+    #[inline]
+    pub fn begin_row(&mut self, t: f64) {
+        self.time.push(t);
+        self.rows += 1;
+    }
+
+    /// A numeric cell of the current row.
+    #[inline]
+    pub fn num(&mut self, x: f64) {
+        self.nums.push(x);
+    }
+
+    /// A String cell of the current row (copied into a reused buffer).
+    #[inline]
+    pub fn text(&mut self, s: &str) {
+        if self.nstr < self.strs.len() {
+            let b = &mut self.strs[self.nstr];
+            b.clear();
+            b.push_str(s);
+        } else {
+            self.strs.push(s.to_owned());
+        }
+        self.nstr += 1;
+    }
+
+    fn clear(&mut self) {
+        self.rows = 0;
+        self.time.clear();
+        self.nums.clear();
+        self.nstr = 0;
+    }
+}
+
+/// The loop's end of the stream.
+pub struct Streamer {
+    chunk: Chunk,
+    to_writer: Option<SyncSender<Chunk>>,
+    back: Receiver<Chunk>,
+    writer: Option<JoinHandle<std::io::Result<()>>>,
+    last_send: Instant,
+    path: PathBuf,
+}
+
+impl Streamer {
+    /// Create `path` (and its folder), write the header and start the writer thread.
+    pub fn start(path: &Path, names: &[String], kinds: Vec<Kind>) -> Result<Streamer> {
+        if let Some(dir) = path.parent()
+            && !dir.as_os_str().is_empty()
+        {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+        let file =
+            File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut w = BufWriter::with_capacity(1 << 16, file);
+        let mut header = String::from("time");
+        for n in names {
+            header.push(',');
+            header.push_str(n);
+        }
+        header.push('\n');
+        w.write_all(header.as_bytes())
+            .and_then(|()| w.flush())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let (to_writer, from_loop) = sync_channel::<Chunk>(2);
+        let (to_loop, back) = sync_channel::<Chunk>(4);
+        let writer = std::thread::Builder::new()
+            .name("csv-writer".into())
+            .spawn(move || writer(w, kinds, from_loop, to_loop))
+            .context("cannot start the CSV writer thread")?;
+        Ok(Streamer {
+            chunk: Chunk {
+                time: Vec::with_capacity(CHUNK_ROWS),
+                nums: Vec::with_capacity(CHUNK_ROWS * names.len()),
+                ..Chunk::default()
+            },
+            to_writer: Some(to_writer),
+            back,
+            writer: Some(writer),
+            last_send: Instant::now(),
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// The chunk the current row goes into.
+    #[inline]
+    pub fn chunk(&mut self) -> &mut Chunk {
+        &mut self.chunk
+    }
+
+    /// After a row: hand the chunk over when it is full or old. `k` is the row index
+    /// (the clock is read every 64 rows only).
+    #[inline]
+    pub fn row_done(&mut self, k: usize) {
+        if self.chunk.rows >= CHUNK_ROWS
+            || (k % 64 == 0 && self.chunk.rows > 0 && self.last_send.elapsed() >= MAX_DELAY)
+        {
+            self.send();
+        }
+    }
+
+    fn send(&mut self) {
+        let next = self.back.try_recv().unwrap_or_else(|_| Chunk {
+            time: Vec::with_capacity(CHUNK_ROWS),
+            nums: Vec::with_capacity(self.chunk.nums.capacity()),
+            ..Chunk::default()
+        });
+        let full = std::mem::replace(&mut self.chunk, next);
+        if let Some(tx) = &self.to_writer {
+            // A writer that stopped (I/O error) is reported by `finish`.
+            let _ = tx.send(full);
+        }
+        self.last_send = Instant::now();
+    }
+
+    /// Send what is left, wait for the writer and report its I/O result.
+    pub fn finish(mut self) -> Result<()> {
+        if self.chunk.rows > 0 {
+            self.send();
+        }
+        self.to_writer = None;
+        match self.writer.take().map(JoinHandle::join) {
+            Some(Ok(r)) => r.with_context(|| format!("cannot write {}", self.path.display())),
+            Some(Err(_)) => anyhow::bail!("the CSV writer thread panicked"),
+            None => Ok(()),
+        }
+    }
+}
+
+fn writer(
+    mut w: BufWriter<File>,
+    kinds: Vec<Kind>,
+    rx: Receiver<Chunk>,
+    back: SyncSender<Chunk>,
+) -> std::io::Result<()> {
+    let mut f = ryu::Buffer::new();
+    let mut i = itoa::Buffer::new();
+    let mut line = Vec::with_capacity(1 << 16);
+    for mut c in rx {
+        let (mut n, mut s) = (0, 0);
+        for r in 0..c.rows {
+            line.extend_from_slice(f.format(c.time[r]).as_bytes());
+            for k in &kinds {
+                line.push(b',');
+                match k {
+                    Kind::String => {
+                        crate::output::text_cell(&mut line, &c.strs[s]);
+                        s += 1;
+                    }
+                    Kind::Real => {
+                        line.extend_from_slice(f.format(c.nums[n]).as_bytes());
+                        n += 1;
+                    }
+                    Kind::Integer => {
+                        line.extend_from_slice(i.format(c.nums[n] as i64).as_bytes());
+                        n += 1;
+                    }
+                    Kind::Boolean => {
+                        line.push(if c.nums[n] != 0.0 { b'1' } else { b'0' });
+                        n += 1;
+                    }
+                }
+            }
+            line.push(b'\n');
+        }
+        // Whole lines only: a kill leaves every written line complete but possibly the
+        // last one cut by the kernel mid-write (rare), never a half-formatted number.
+        w.write_all(&line)?;
+        w.flush()?;
+        line.clear();
+        c.clear();
+        let _ = back.try_send(c);
+    }
+    w.flush()
+}

@@ -62,7 +62,7 @@ def fmt_runs(times):
 def main(repeats, with_master):
     with tempfile.TemporaryDirectory() as tmp:
         out = pathlib.Path(tmp) / "hour"
-        rust_times = [timed([str(COSIM), "run", "--stop-time", str(STOP), "--plot", "none", "--out", str(out)])[0]
+        rust_times = [timed([str(COSIM), "run", str(ROOT / "systems" / "arm_prc.toml"), "--stop-time", str(STOP), "--out", str(out)])[0]
                       for _ in range(repeats)]
         rust = read_csv(f"{out}.csv")
         lean_csv = pathlib.Path(tmp) / "lean.csv"

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every test of prc-fmu: Rust (fmt, clippy, unit and integration tests) and Python (fmpy).
-# Usage: bash tests/run.sh        (from anywhere; needs cargo, python3, network access to
-#                                  crates.io / PyPI on the first run)
+# Usage: bash tests/run.sh        (from anywhere; needs cargo, python3 and, on the first
+#                                  run, network access to crates.io / PyPI; no C library
+#                                  beyond a stock Rust machine's: no libclang)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -13,8 +14,9 @@ cargo fmt --all -- --check
 step "cargo clippy (all targets, warnings are errors)"
 cargo clippy --workspace --all-targets --release -- -D warnings
 
-step "package the FMUs into target/fmu (the Rust FMI tests load these binaries)"
+step "package the FMUs into target/fmu (the Rust FMI tests load these binaries); build every binary (cosim, prc-fmu: the Python tests run them)"
 cargo run --release -- package
+cargo build --release --workspace --bins
 
 step "cargo test (release profile: the numerics run as shipped; includes the fmu-conformance misuse, call-sequence, concurrency and FMU-state suites on the packaged binaries)"
 cargo test --workspace --release

@@ -16,12 +16,14 @@ from conftest import FMU_DIR, ROOT
 from fmpy_master import DEMO_RECORD, LOOP, Component, arm_loop, cosimulate
 
 COSIM = ROOT / "target" / "release" / "cosim"
+TOOLS = ROOT / "target" / "release" / "prc-fmu"
 
 
-def run_cosim(*args, cwd=None, check=None):
-    if not COSIM.exists():
-        pytest.fail(f"{COSIM} is missing: build with `cargo build --release` (tests/run.sh does)")
-    p = subprocess.run([str(COSIM), *map(str, args)], cwd=cwd, capture_output=True, text=True, timeout=600)
+def run_cosim(*args, cwd=None, check=None, exe=COSIM):
+    """Run the general master (`cosim`), or with exe=TOOLS the project's tooling (`prc-fmu`)."""
+    if not exe.exists():
+        pytest.fail(f"{exe} is missing: build with `cargo build --release --workspace --bins` (tests/run.sh does)")
+    p = subprocess.run([str(exe), *map(str, args)], cwd=cwd, capture_output=True, text=True, timeout=600)
     if check is not None:
         assert p.returncode == check, f"exit {p.returncode}\nstdout:\n{p.stdout}\nstderr:\n{p.stderr}"
     return p
@@ -45,9 +47,9 @@ class Extracted:
 
 @pytest.fixture(scope="session")
 def test_fmus(tmp_path_factory):
-    """ArmPlant.fmu and the FaultInjector test FMU, packaged by `cosim package --test-fixtures`."""
+    """ArmPlant.fmu and the FaultInjector test FMU, packaged by `prc-fmu package --test-fixtures`."""
     out = tmp_path_factory.mktemp("fmus")
-    run_cosim("package", "--test-fixtures", "--out", out, cwd=ROOT, check=0)
+    run_cosim("package", "--test-fixtures", "--out", out, cwd=ROOT, check=0, exe=TOOLS)
     return out
 
 
@@ -151,7 +153,7 @@ def test_rust_and_fmpy_masters_agree_on_a_plant_loop(test_fmus, tmp_path):
 
 
 def test_default_system_matches_the_fmpy_master(plant_fmu, controller_fmu, tmp_path):
-    run_cosim("run", "--out", tmp_path / "demo", check=0)
+    run_cosim("run", "--out", tmp_path / "demo", check=0, exe=TOOLS)
     ours = read_csv(tmp_path / "demo.csv")
     ref = arm_loop(plant_fmu, controller_fmu, periods=3)
     assert len(ours["time"]) == 1201
@@ -161,10 +163,10 @@ def test_default_system_matches_the_fmpy_master(plant_fmu, controller_fmu, tmp_p
 
 
 def test_cargo_run_demo_writes_results_and_prints_the_table():
-    """`cosim` without arguments (what `cargo run --release` runs): package, run, write."""
+    """`prc-fmu` without arguments (what `cargo run --release` runs): package, run, write."""
     for f in ("demo.csv", "demo.png"):
         (ROOT / "results" / f).unlink(missing_ok=True)
-    p = run_cosim(cwd=ROOT, check=0)
+    p = run_cosim(cwd=ROOT, check=0, exe=TOOLS)
     assert (ROOT / "results" / "demo.csv").stat().st_size > 0
     assert (ROOT / "results" / "demo.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "last period (40 s – 60 s)" in p.stdout, p.stdout
@@ -221,12 +223,12 @@ def test_a_system_file_error_names_line_and_problem(tmp_path):
 
 
 def test_a_step_the_controller_cannot_take(tmp_path):
-    p = run_cosim("run", "--step", "0.03", "--stop-time", "1.2", check=2)
+    p = run_cosim("run", "--step", "0.03", "--stop-time", "1.2", check=2, exe=TOOLS)
     assert "--step 0.03: PrcController cannot take the communication step 0.03 s" in p.stderr, p.stderr
     # With the check off, the controller itself refuses the step: fmi2Error at t = 0.
-    text = (ROOT / "cosim" / "systems" / "arm_prc.toml").read_text()
-    text = text.replace('fmu = "ArmPlant.fmu"', f'fmu = "{FMU_DIR / "ArmPlant.fmu"}"')
-    text = text.replace('fmu = "PrcController.fmu"', f'fmu = "{FMU_DIR / "PrcController.fmu"}"\ncheck_step = false')
+    text = (ROOT / "systems" / "arm_prc.toml").read_text()
+    text = text.replace('fmu = "../target/fmu/ArmPlant.fmu"', f'fmu = "{FMU_DIR / "ArmPlant.fmu"}"')
+    text = text.replace('fmu = "../target/fmu/PrcController.fmu"', f'fmu = "{FMU_DIR / "PrcController.fmu"}"\ncheck_step = false')
     (tmp_path / "h003.toml").write_text(text)
     p = run_cosim("run", tmp_path / "h003.toml", "--step", "0.03", "--stop-time", "1.2",
                   "--out", tmp_path / "h003", check=1)

@@ -1,6 +1,6 @@
 """Issue 7 (the study) at the FMU level: the key facts through the two FMUs in the fmpy
 reference master (tests/fmpy_master.py, independent of the Rust master), the Laguerre
-parameters, and the `cosim analyze` / `cosim study` commands.
+parameters, and the `prc-fmu analyze` / `prc-fmu study` commands.
 
 The eigenvalue side of the same facts is tested in prc/tests/analysis.rs.
 """
@@ -16,7 +16,7 @@ from fmpy_master import arm_loop
 from fmu_helpers import LogRecorder, Slave
 
 N = 400  # samples per period
-COSIM = ROOT / "target" / "release" / "cosim"
+COSIM = ROOT / "target" / "release" / "prc-fmu"
 ROBUST = {"internal_model": 1, "harmonics": 40, "observer_weighting": 1, "weight_exponent": 1.0,
           "rob": 1e4}
 

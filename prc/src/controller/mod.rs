@@ -11,249 +11,22 @@
 
 use crate::augmented::{AugmentedError, AugmentedModel};
 use crate::blockmv::{Cols, block_mv};
-use crate::constraints::{ConstrainedMpc, ConstraintError, Limits, QpStatus};
+use crate::constraints::{ConstrainedMpc, ConstraintError, QpStatus};
 use crate::dare::DareOptions;
 use crate::internal_model::{InternalModel, InternalModelError, InternalModelForm};
-use crate::mpc::{InputBasis, Mpc, MpcError};
-use crate::observer::{ObserverDesign, ObserverError, ObserverWeighting, design_observer};
+use crate::mpc::{Mpc, MpcError};
+use crate::observer::{ObserverDesign, ObserverError, design_observer};
 use nalgebra::{DMatrix, DVector, DVectorView};
 use thiserror::Error;
 
-/// An invalid controller parameter. `name` is the FMU variable name (`Ts`, `Np`, `Nc`,
-/// `rc`, `rob`, `period`, `harmonics`, `internal_model`, `observer_weighting`,
-/// `weight_exponent`, `u1_min`, …) and `allowed` the admissible range.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("invalid parameter `{name}` = {value}: must be {allowed}")]
-pub struct ConfigError {
-    /// FMU variable name.
-    pub name: String,
-    /// The offending value, formatted.
-    pub value: String,
-    /// The allowed range, in words.
-    pub allowed: String,
-}
+mod config;
+mod start;
 
-impl ConfigError {
-    /// Builds the error for parameter `name` with `value` outside `allowed`.
-    pub fn invalid(name: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
-        Self {
-            name: name.to_string(),
-            value: value.to_string(),
-            allowed: allowed.into(),
-        }
-    }
-}
-
-/// Controller parameters (SPEC §3, §5, §7). `Default` is the paper's Table 1.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ControllerConfig {
-    /// Sampling interval Ts [s] (`Ts`).
-    pub ts: f64,
-    /// Prediction horizon Np (`Np`).
-    pub np: usize,
-    /// Control horizon Nc (`Nc`).
-    pub nc: usize,
-    /// Input weight rc, R = rc·I (`rc`).
-    pub rc: f64,
-    /// Observer measurement weight rob, Rob = rob·I (`rob`).
-    pub rob: f64,
-    /// Period of the reference / disturbance [s] (`period`); period/Ts samples.
-    pub period: f64,
-    /// K, number of harmonics in D(z⁻¹) (`harmonics`).
-    pub harmonics: usize,
-    /// Realization of the internal model (`internal_model`: 0 companion, 1 modal).
-    pub form: InternalModelForm,
-    /// Observer weighting (`observer_weighting`, `weight_exponent`).
-    pub weighting: ObserverWeighting,
-    /// Operating limits (`u1_min`, …, `constrain_all_moves`).
-    pub limits: Limits,
-    /// Parameterization of the future moves (`laguerre_n`, `laguerre_a`; pulse = eq. 16).
-    pub basis: InputBasis,
-    /// At-rest start (TRAJECTORY.md "Initial condition") instead of ẑ(0) = 0, u(−1) = 0
-    /// (`start_at_rest`).
-    pub start_at_rest: bool,
-}
-
-impl Default for ControllerConfig {
-    fn default() -> Self {
-        Self {
-            ts: 0.05,
-            np: 20,
-            nc: 6,
-            rc: 0.1,
-            rob: 1e4,
-            period: 20.0,
-            harmonics: 2,
-            form: InternalModelForm::Companion,
-            weighting: ObserverWeighting::Identity,
-            limits: Limits::none(),
-            basis: InputBasis::Pulse,
-            start_at_rest: true,
-        }
-    }
-}
-
-impl ControllerConfig {
-    /// Table 1 with the modal internal model of `harmonics` harmonics (SPEC §3).
-    pub fn modal(harmonics: usize) -> Self {
-        Self {
-            form: InternalModelForm::Modal,
-            harmonics,
-            ..Self::default()
-        }
-    }
-
-    /// The recommended robust configuration of SPEC §7: modal internal model with
-    /// K = 40, harmonic observer weighting with p = 1, rob 1e4, Np 20, Nc 6, rc 0.1.
-    pub fn robust() -> Self {
-        Self {
-            weighting: ObserverWeighting::Harmonic { exponent: 1.0 },
-            ..Self::modal(40)
-        }
-    }
-
-    /// Checks every parameter (SPEC §5): Ts > 0 finite; Np ≥ 1; 1 ≤ Nc ≤ Np; rc > 0 and
-    /// rob > 0 finite; period/Ts a whole number N ≥ 3 (relative tolerance 1e-9);
-    /// harmonics ≥ 1 with 2K+1 < N; harmonic weighting only with the modal form and a
-    /// finite exponent; limits without NaN, min < max, Δumax > 0.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if !(self.ts.is_finite() && self.ts > 0.0) {
-            return Err(ConfigError::invalid("Ts", self.ts, "finite and > 0 [s]"));
-        }
-        if self.np < 1 {
-            return Err(ConfigError::invalid("Np", self.np, ">= 1"));
-        }
-        if self.nc < 1 || self.nc > self.np {
-            return Err(ConfigError::invalid(
-                "Nc",
-                self.nc,
-                format!("in 1..=Np (Np = {})", self.np),
-            ));
-        }
-        if !(self.rc.is_finite() && self.rc > 0.0) {
-            return Err(ConfigError::invalid("rc", self.rc, "finite and > 0"));
-        }
-        if !(self.rob.is_finite() && self.rob > 0.0) {
-            return Err(ConfigError::invalid("rob", self.rob, "finite and > 0"));
-        }
-        let n = self.period_samples_checked()?;
-        if self.harmonics < 1 || 2 * self.harmonics + 1 >= n {
-            return Err(ConfigError::invalid(
-                "harmonics",
-                self.harmonics,
-                format!(
-                    "in 1..={} (2*harmonics+1 < period/Ts = {n}, Nyquist)",
-                    (n - 1).div_ceil(2) - 1
-                ),
-            ));
-        }
-        if let ObserverWeighting::Harmonic { exponent } = self.weighting {
-            if self.form != InternalModelForm::Modal {
-                return Err(ConfigError::invalid(
-                    "observer_weighting",
-                    1,
-                    "0 (identity) unless internal_model = 1 (modal): the harmonic weighting needs the modal form",
-                ));
-            }
-            if !exponent.is_finite() {
-                return Err(ConfigError::invalid(
-                    "weight_exponent",
-                    exponent,
-                    "a finite real number",
-                ));
-            }
-        }
-        if let InputBasis::Laguerre { a, terms } = self.basis {
-            if !(0.0..1.0).contains(&a) {
-                return Err(ConfigError::invalid("laguerre_a", a, "in [0, 1)"));
-            }
-            if terms < 1 {
-                return Err(ConfigError::invalid(
-                    "laguerre_n",
-                    terms,
-                    ">= 1 for the Laguerre basis (0 = pulse basis)",
-                ));
-            }
-        }
-        self.limits.validate_values()
-    }
-
-    /// N = period/Ts as a whole number (relative tolerance 1e-9), ≥ 3.
-    fn period_samples_checked(&self) -> Result<usize, ConfigError> {
-        let allowed = || format!("a finite whole multiple (>= 3) of Ts = {} s", self.ts);
-        if !(self.period.is_finite() && self.period > 0.0) {
-            return Err(ConfigError::invalid("period", self.period, allowed()));
-        }
-        let ratio = self.period / self.ts;
-        let n = ratio.round();
-        let whole = (ratio - n).abs() <= 1e-9 * ratio;
-        if !whole || !(3.0..=1e12).contains(&n) {
-            return Err(ConfigError::invalid("period", self.period, allowed()));
-        }
-        Ok(n as usize)
-    }
-
-    /// N = period/Ts samples per period (call [`ControllerConfig::validate`] first).
-    pub fn period_samples(&self) -> Option<usize> {
-        self.period_samples_checked().ok()
-    }
-}
-
-/// `internal_model` (FMU Integer) → form: 0 companion, 1 modal.
-pub fn form_from_code(code: i32) -> Result<InternalModelForm, ConfigError> {
-    match code {
-        0 => Ok(InternalModelForm::Companion),
-        1 => Ok(InternalModelForm::Modal),
-        _ => Err(ConfigError::invalid(
-            "internal_model",
-            code,
-            "0 (companion) or 1 (modal)",
-        )),
-    }
-}
-
-/// `observer_weighting` (FMU Integer) and `weight_exponent` → weighting: 0 identity
-/// (paper), 1 harmonic (SPEC §7; the exponent must be finite).
-pub fn weighting_from_code(code: i32, exponent: f64) -> Result<ObserverWeighting, ConfigError> {
-    match code {
-        0 => Ok(ObserverWeighting::Identity),
-        1 if exponent.is_finite() => Ok(ObserverWeighting::Harmonic { exponent }),
-        1 => Err(ConfigError::invalid(
-            "weight_exponent",
-            exponent,
-            "a finite real number",
-        )),
-        _ => Err(ConfigError::invalid(
-            "observer_weighting",
-            code,
-            "0 (identity, paper) or 1 (harmonic, needs internal_model = 1)",
-        )),
-    }
-}
-
-/// `laguerre_n` (FMU Integer) and `laguerre_a` → basis: n = 0 the pulse basis of eq. 16
-/// with Nc moves (a must then be 0), n ≥ 1 that many Laguerre functions per input with
-/// pole a ∈ [0, 1) (Wang 2009).
-pub fn basis_from_code(n: i32, a: f64) -> Result<InputBasis, ConfigError> {
-    match n {
-        0 if a == 0.0 => Ok(InputBasis::Pulse),
-        0 => Err(ConfigError::invalid(
-            "laguerre_a",
-            a,
-            "0 while laguerre_n = 0 (the pulse basis); set laguerre_n >= 1 for Laguerre functions",
-        )),
-        n if n > 0 && (0.0..1.0).contains(&a) => Ok(InputBasis::Laguerre {
-            a,
-            terms: n as usize,
-        }),
-        n if n > 0 => Err(ConfigError::invalid("laguerre_a", a, "in [0, 1)")),
-        _ => Err(ConfigError::invalid(
-            "laguerre_n",
-            n,
-            ">= 0 (0 = pulse basis with Nc moves, N >= 1 Laguerre functions per input)",
-        )),
-    }
-}
+pub use config::{
+    ConfigError, ControllerConfig, MAX_DESIGN_DELAY, basis_from_code, form_from_code,
+    weighting_from_code,
+};
+pub use start::PeriodicStart;
 
 /// Why the controller cannot be designed.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -287,6 +60,9 @@ pub enum DesignError {
         "at-rest start: the model's DC gain Gm(1) = Cm (I - Am)^-1 Bm is singular; use start_at_rest = false"
     )]
     SingularDcGain,
+    /// The periodic start cannot be computed (`start_periodic`).
+    #[error("start_periodic = true: {0}; use start_periodic = false")]
+    Periodic(String),
     /// A supplied block structure of Am is not a contiguous block-diagonal partition.
     #[error("Am block structure: {0}")]
     Blocks(String),
@@ -356,7 +132,12 @@ enum AdStructure {
 #[derive(Debug, Clone)]
 pub struct Controller {
     config: ControllerConfig,
+    /// States of the design model: the plant's n_plant plus design_delay·m delay states.
     n: usize,
+    /// States of the plant model (Am, Bm, Cm) as given.
+    n_plant: usize,
+    /// design_delay, samples.
+    delay: usize,
     m: usize,
     period_samples: usize,
     im: InternalModel,
@@ -371,8 +152,12 @@ pub struct Controller {
     am: DMatrix<f64>,
     bm: DMatrix<f64>,
     cm: DMatrix<f64>,
+    /// (Am', Bm', Cm') with the delay chain ([`crate::delay`]); `None` without delay.
+    delayed: Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)>,
     ad: AdStructure,
     u_star: Vec<f64>,
+    /// Figures of the periodic start, when it was used.
+    periodic: Option<start::PeriodicStart>,
     // Run-time state.
     sample: u64,
     z: DVector<f64>,
@@ -514,9 +299,36 @@ impl Controller {
     /// ẑ(0) = 0, u(−1) = 0. Then u(0) is computed from ẑ(0) (constrained if limits, with the
     /// reference preview held at r(0)).
     ///
+    /// With `design_delay` = d > 0 everything from the augmented model on is designed on
+    /// the model with d samples of input delay ([`crate::delay`]); the at-rest start then
+    /// also has the (error-coordinate) delay states at zero.
+    ///
     /// `blocks` optionally gives the block-diagonal structure of Am as (offset, size); it is
     /// checked (entries outside must be exactly zero). `None` detects it.
+    ///
+    /// `start_periodic` needs the reference over a whole period: it is refused here, use
+    /// [`Controller::design_with_reference`].
     pub fn design_with_blocks(
+        config: ControllerConfig,
+        am: &DMatrix<f64>,
+        bm: &DMatrix<f64>,
+        cm: &DMatrix<f64>,
+        blocks: Option<&[(usize, usize)]>,
+        r0: &[f64],
+    ) -> Result<Self, DesignError> {
+        if config.start_periodic {
+            return Err(ConfigError::invalid(
+                "start_periodic",
+                true,
+                "false when only r(0) is known (the periodic start needs the reference over one period: Controller::design_with_reference)",
+            )
+            .into());
+        }
+        Self::design_core(config, am, bm, cm, blocks, r0)
+    }
+
+    /// [`Controller::design_with_blocks`] without the `start_periodic` check.
+    fn design_core(
         config: ControllerConfig,
         am: &DMatrix<f64>,
         bm: &DMatrix<f64>,
@@ -567,8 +379,17 @@ impl Controller {
             .period_samples()
             .expect("validated period has a whole number of samples");
 
+        let n_plant = n;
+        let delay = config.design_delay;
+        // The design model: the plant model, or with the delay chain (crate::delay).
+        let delayed = (delay > 0).then(|| crate::delay::with_input_delay(am, bm, cm, delay));
+        let (amd, bmd, cmd) = match &delayed {
+            Some((a, b, c)) => (a, b, c),
+            None => (am, bm, cm),
+        };
+        let n = amd.nrows();
         let im = InternalModel::new(config.form, config.harmonics, period_samples, m)?;
-        let aug = AugmentedModel::new(am, bm, cm, &im)?;
+        let aug = AugmentedModel::new(amd, bmd, cmd, &im)?;
         let obs = design_observer(
             &aug,
             &im,
@@ -576,7 +397,7 @@ impl Controller {
             config.rob,
             &DareOptions::default(),
         )?;
-        let mpc = Mpc::new(am, bm, cm, config.np, config.nc, config.rc, config.basis)?;
+        let mpc = Mpc::new(amd, bmd, cmd, config.np, config.nc, config.rc, config.basis)?;
         let constrained = ConstrainedMpc::new(&mpc, &im, &config.limits)?;
 
         let ad = match im.form {
@@ -598,7 +419,7 @@ impl Controller {
         let mut u_prev = DVector::zeros(m);
         let mut u_star = vec![0.0; m];
         if config.start_at_rest {
-            let eye = DMatrix::<f64>::identity(n, n);
+            let eye = DMatrix::<f64>::identity(n_plant, n_plant);
             let x_dc = (eye - am)
                 .lu()
                 .solve(bm)
@@ -621,6 +442,8 @@ impl Controller {
         let mut ctrl = Self {
             config,
             n,
+            n_plant,
+            delay,
             m,
             period_samples,
             im,
@@ -633,8 +456,10 @@ impl Controller {
             am: am.clone(),
             bm: bm.clone(),
             cm: cm.clone(),
+            delayed,
             ad,
             u_star,
+            periodic: None,
             sample: 0,
             z,
             u: DVector::zeros(m),
@@ -732,8 +557,13 @@ impl Controller {
     /// `gemv(1, Kob, e, 1)`, with `e` from `gemv(−1, Cm, x̂m, 1)`), so the result is
     /// bit-identical to it; the loops run over contiguous slices, and each Am block with
     /// its rows of Bm and Kob is one register-blocked kernel (`blockmv`).
+    ///
+    /// With a delay chain ([`crate::delay`], d = design_delay > 0) the plant blocks are
+    /// driven by the oldest chain element ŵd instead of u + µ̂, the chain shifts
+    /// (ŵ1 ← u + µ̂, ŵi ← ŵ(i−1)), and Kob·e is added to the chain rows as to all others.
     fn observer_update(&mut self, y: &[f64], r: &[f64]) {
         let (n, m) = (self.n, self.m);
+        let (np, d) = (self.n_plant, self.delay);
         let nd = self.im.dim();
         let nz = n + nd;
         let z = self.z.as_slice();
@@ -743,7 +573,7 @@ impl Controller {
         for i in 0..m {
             e[i] = y[i] - r[i];
         }
-        let cols = self.cm.as_slice().chunks_exact(m).zip(xm);
+        let cols = self.cm.as_slice().chunks_exact(m).zip(&xm[..np]);
         if let [e0, e1] = e {
             for (cj, &xj) in cols {
                 *e0 -= cj[0] * xj;
@@ -762,7 +592,9 @@ impl Controller {
             *vi = ui + mi;
         }
         let zn = self.z_next.as_mut_slice();
-        // x̂m(k+1) = Am x̂m + Bm (u + µ̂) + (Kob e)[..n], Am block by block.
+        // What drives the plant blocks: u + µ̂, or the oldest chain element ŵd.
+        let w: &[f64] = if d == 0 { v } else { &xm[np + (d - 1) * m..n] };
+        // x̂m(k+1) = Am x̂m + Bm w + (Kob e)[..np], Am block by block.
         let (bm, kob) = (self.bm.as_slice(), self.obs.kob.as_slice());
         let mut a = self.am_packed.as_slice();
         for &(off, size) in &self.blocks {
@@ -771,8 +603,8 @@ impl Controller {
             let extra = [
                 Cols {
                     data: &bm[off..],
-                    ld: n,
-                    w: v,
+                    ld: np,
+                    w,
                 },
                 Cols {
                     data: &kob[off..],
@@ -781,6 +613,11 @@ impl Controller {
                 },
             ];
             block_mv(&mut zn[off..off + size], blk, &xm[off..off + size], &extra);
+        }
+        // The delay chain shifts: ŵ1(k+1) = u + µ̂, ŵi(k+1) = ŵ(i−1)(k).
+        if d > 0 {
+            zn[np..np + m].copy_from_slice(v);
+            zn[np + m..n].copy_from_slice(&xm[np..n - m]);
         }
         // ξ̂(k+1) = Ad ξ̂.
         {
@@ -809,9 +646,9 @@ impl Controller {
                 }
             }
         }
-        // + (Kob e)[n..].
+        // + (Kob e)[np..] (the chain and ξ rows).
         for (kc, &ec) in kob.chunks_exact(nz).zip(e.iter()) {
-            axpy(&mut zn[n..nz], &kc[n..], ec);
+            axpy(&mut zn[np..nz], &kc[np..], ec);
         }
         std::mem::swap(&mut self.z, &mut self.z_next);
     }
@@ -958,7 +795,8 @@ impl Controller {
         self.period_samples
     }
 
-    /// n, plant states; m, inputs (= outputs).
+    /// n, states of the design model (the plant model's plus design_delay·m delay states:
+    /// x̂m = ẑ[..n]); m, inputs (= outputs).
     pub fn dims(&self) -> (usize, usize) {
         (self.n, self.m)
     }
@@ -1038,9 +876,23 @@ impl Controller {
         &self.blocks
     }
 
-    /// Am, Bm, Cm of the design model.
+    /// Am, Bm, Cm of the plant model as given (without a delay chain).
     pub fn model(&self) -> (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>) {
         (&self.am, &self.bm, &self.cm)
+    }
+
+    /// (Am', Bm', Cm') of the design model: the plant model with the `design_delay` chain
+    /// ([`crate::delay`]), or the plant model itself without delay.
+    pub fn design_model(&self) -> (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>) {
+        match &self.delayed {
+            Some((a, b, c)) => (a, b, c),
+            None => self.model(),
+        }
+    }
+
+    /// Figures of the periodic start (`start_periodic`), if it was used.
+    pub fn periodic_start(&self) -> Option<&PeriodicStart> {
+        self.periodic.as_ref()
     }
 
     /// x̂m(k) as a view.

@@ -2,8 +2,8 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ArmPlant"
-  guid="{f517d1cd-46f0-edca-6867-68cf8b6442eb}"
-  description="Identified two-joint robot arm (paper eq. 23): 2x2 transfer-function model in the ccf16 realization, exact zero-order-hold integration for any step, input gains, exact input dead time, seeded measurement noise"
+  guid="{0b941c48-2d3f-5dbc-ec09-ada4e2ac152d}"
+  description="Identified two-joint robot arm (paper eq. 23): 2x2 transfer-function model in the ccf16 realization, exact zero-order-hold integration for any step, input gains, exact input dead time, actuator saturation, frequency scaling of all poles and zeros, seeded measurement noise"
   version="0.1.0"
   generationTool="prc-fmu 0.1.0"
   variableNamingConvention="flat"
@@ -89,6 +89,18 @@
     <!-- index 13 -->
     <ScalarVariable name="noise_seed" valueReference="12" description="Seed of the noise generator (same seed and steps give the same noise)" causality="parameter" variability="fixed" initial="exact">
       <Integer start="1"/>
+    </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="freq_scale" valueReference="13" description="Frequency scale alpha &gt; 0 of the model: every G_ij(s) -&gt; G_ij(s/alpha), all poles and zeros times alpha, DC gain kept" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1.0"/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="u1_sat" valueReference="14" description="Actuator saturation of u1 (&gt; 0): clipped to +-u1_sat before gain and dead time (&gt;= 1e300: none)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000.0"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="u2_sat" valueReference="15" description="Actuator saturation of u2 (&gt; 0): clipped to +-u2_sat before gain and dead time (&gt;= 1e300: none)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -256,6 +256,26 @@ impl<'a> Slave<'a> {
         self.steps = 0;
     }
 
+    /// Like [`Slave::initialize`] but returns the status of `fmi2ExitInitializationMode`
+    /// instead of asserting it (for parameter validation tests; the message is in the
+    /// recorder).
+    pub fn try_initialize(&mut self, start: f64) -> fmi2Status {
+        // SAFETY: `c` is live.
+        let s = unsafe {
+            let s = (self.fns.setup_experiment)(self.c, FMI2_FALSE, 0.0, start, FMI2_FALSE, 0.0);
+            ok("fmi2SetupExperiment", s, self._logger);
+            ok(
+                "fmi2EnterInitializationMode",
+                (self.fns.enter_initialization_mode)(self.c),
+                self._logger,
+            );
+            (self.fns.exit_initialization_mode)(self.c)
+        };
+        self.t0 = start;
+        self.steps = 0;
+        s
+    }
+
     /// `fmi2DoStep(t, h)` from the current communication point t = start + k·h.
     #[inline]
     pub fn do_step(&mut self, h: f64) {

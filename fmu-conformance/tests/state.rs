@@ -267,6 +267,9 @@ fn plant_with_dead_time_and_mixed_steps_continues_bit_for_bit() {
         let p = plant.new_instance("dt");
         p.set_r("dead_time", 0.13);
         p.set_r("noise_std", 0.05);
+        // A scaled model and a saturation that binds (|u1| reaches 1).
+        p.set_r("freq_scale", 1.1);
+        p.set_r("u1_sat", 0.9);
         p.init(0.0, None).unwrap();
         p
     };

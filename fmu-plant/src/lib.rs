@@ -9,7 +9,7 @@ use fmi2_slave::{
     StateReader, StateWriter, StepError, Unit, Values, Variability, Variable,
 };
 use prc::model::TfModel;
-use prc::plant::{DelayEntry, Plant, PlantParams, PlantState};
+use prc::plant::{DelayEntry, NO_SATURATION, Plant, PlantParams, PlantState};
 use prc::realization::{BlockStateSpace, ccf16};
 
 /// Value references (stable; new variables are appended).
@@ -40,13 +40,19 @@ pub mod vr {
     pub const NOISE_STD: u32 = 11;
     /// Parameter noise_seed.
     pub const NOISE_SEED: u32 = 12;
+    /// Parameter freq_scale.
+    pub const FREQ_SCALE: u32 = 13;
+    /// Parameter u1_sat.
+    pub const U1_SAT: u32 = 14;
+    /// Parameter u2_sat.
+    pub const U2_SAT: u32 = 15;
 }
 
 use vr::*;
 
 const Y_START: [f64; 2] = [-40.019487185716294, 95.07413519068092];
 
-static VARIABLES: [Variable; 13] = [
+static VARIABLES: [Variable; 16] = [
     Variable::real("u1", U1)
         .input(Start::Real(0.0), Variability::Continuous)
         .describe("Drive command of joint 1 (dimensionless), held over each step"),
@@ -94,6 +100,17 @@ static VARIABLES: [Variable; 13] = [
     Variable::integer("noise_seed", NOISE_SEED)
         .parameter(Start::Integer(1))
         .describe("Seed of the noise generator (same seed and steps give the same noise)"),
+    Variable::real("freq_scale", FREQ_SCALE)
+        .parameter(Start::Real(1.0))
+        .describe(
+            "Frequency scale alpha > 0 of the model: every G_ij(s) -> G_ij(s/alpha), all poles and zeros times alpha, DC gain kept",
+        ),
+    Variable::real("u1_sat", U1_SAT)
+        .parameter(Start::Real(NO_SATURATION))
+        .describe("Actuator saturation of u1 (> 0): clipped to +-u1_sat before gain and dead time (>= 1e300: none)"),
+    Variable::real("u2_sat", U2_SAT)
+        .parameter(Start::Real(NO_SATURATION))
+        .describe("Actuator saturation of u2 (> 0): clipped to +-u2_sat before gain and dead time (>= 1e300: none)"),
 ];
 
 static UNITS: [Unit; 2] = [Unit::DEGREE, Unit::SECOND];
@@ -101,7 +118,7 @@ static UNITS: [Unit; 2] = [Unit::DEGREE, Unit::SECOND];
 static INFO: ModelInfo = ModelInfo {
     model_name: "ArmPlant",
     model_identifier: "ArmPlant",
-    description: "Identified two-joint robot arm (paper eq. 23): 2x2 transfer-function model in the ccf16 realization, exact zero-order-hold integration for any step, input gains, exact input dead time, seeded measurement noise",
+    description: "Identified two-joint robot arm (paper eq. 23): 2x2 transfer-function model in the ccf16 realization, exact zero-order-hold integration for any step, input gains, exact input dead time, actuator saturation, frequency scaling of all poles and zeros, seeded measurement noise",
     version: env!("CARGO_PKG_VERSION"),
     can_handle_variable_step: true,
     default_experiment: DefaultExperiment {
@@ -136,6 +153,8 @@ impl ArmPlant {
             noise_std: v.r(NOISE_STD),
             // Any i32 is a valid seed; the sign bits keep negative seeds distinct.
             noise_seed: i64::from(v.i(NOISE_SEED)) as u64,
+            freq_scale: v.r(FREQ_SCALE),
+            u_sat: vec![v.r(U1_SAT), v.r(U2_SAT)],
         }
     }
 
@@ -147,7 +166,8 @@ impl ArmPlant {
 }
 
 impl Model for ArmPlant {
-    const STATE_VERSION: u32 = 1;
+    /// 2: freq_scale and the saturation levels in the payload.
+    const STATE_VERSION: u32 = 2;
 
     fn info() -> &'static ModelInfo {
         &INFO
@@ -166,14 +186,17 @@ impl Model for ArmPlant {
         Self::write_outputs(&plant, v);
         ctx.logger.event(|| {
             format!(
-                "ArmPlant at rest at y = ({}, {}) deg, {} states, gain = ({}, {}), dead_time = {} s, noise_std = {}",
+                "ArmPlant at rest at y = ({}, {}) deg, {} states, gain = ({}, {}), dead_time = {} s, noise_std = {}, freq_scale = {}, u_sat = ({}, {})",
                 plant.outputs()[0],
                 plant.outputs()[1],
                 plant.n_states(),
                 v.r(GAIN1),
                 v.r(GAIN2),
                 v.r(DEAD_TIME),
-                v.r(NOISE_STD)
+                v.r(NOISE_STD),
+                plant.freq_scale(),
+                plant.u_sat()[0],
+                plant.u_sat()[1]
             )
         });
         self.plant = Some(plant);
@@ -211,6 +234,8 @@ impl Model for ArmPlant {
         w.f64s(&s.gain);
         w.f64(s.dead_time);
         w.f64(s.noise_std);
+        w.f64(s.freq_scale);
+        w.f64s(&s.u_sat);
         w.u64(s.history.len() as u64);
         for e in &s.history {
             w.f64(e.base);
@@ -247,6 +272,8 @@ impl Model for ArmPlant {
         let gain = r.f64_vec(MAX, "gain")?;
         let dead_time = r.f64("dead_time")?;
         let noise_std = r.f64("noise_std")?;
+        let freq_scale = r.f64("freq_scale")?;
+        let u_sat = r.f64_vec(MAX, "u_sat")?;
         let n = r.u64("delay line length")?;
         if n > MAX as u64 {
             return Err(StateError(format!(
@@ -287,6 +314,8 @@ impl Model for ArmPlant {
             gain,
             dead_time,
             noise_std,
+            freq_scale,
+            u_sat,
             history,
             rng,
             spare_normal: has_spare.then_some(spare),

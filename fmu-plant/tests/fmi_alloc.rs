@@ -14,8 +14,14 @@ static GLOBAL: fmi2_testkit::alloc::CountingAllocator = fmi2_testkit::alloc::Cou
 #[test]
 fn master_step_does_not_allocate_once_warm() {
     let guid = fmi2_slave::guid::guid(ArmPlant::info());
-    // Default; dead time between grid points (two ZOH pieces per step); noise on.
-    for (dead_time, noise_std) in [(0.0, 0.0), (0.12, 0.0), (0.03, 0.2)] {
+    // Default; dead time between grid points (two ZOH pieces per step); noise on; the
+    // last with scaled frequencies and a saturation that binds.
+    for (dead_time, noise_std, freq_scale, u_sat) in [
+        (0.0, 0.0, 1.0, 1e300),
+        (0.12, 0.0, 1.0, 1e300),
+        (0.03, 0.2, 1.0, 1e300),
+        (0.03, 0.0, 1.2, 2.0),
+    ] {
         let rec = Recorder::new();
         let at_start = allocations();
         let mut s = Slave::instantiate(fmi2_testkit::rlib_fns!(), "plant", &guid, None, &rec);
@@ -23,7 +29,16 @@ fn master_step_does_not_allocate_once_warm() {
             allocations() > at_start,
             "the counter sees the FMU's allocations"
         );
-        s.set_reals(&[vr::DEAD_TIME, vr::NOISE_STD], &[dead_time, noise_std]);
+        s.set_reals(
+            &[
+                vr::DEAD_TIME,
+                vr::NOISE_STD,
+                vr::FREQ_SCALE,
+                vr::U1_SAT,
+                vr::U2_SAT,
+            ],
+            &[dead_time, noise_std, freq_scale, u_sat, u_sat],
+        );
         s.initialize(0.0);
         let mut y = [0.0; 2];
         let mut step = |s: &mut Slave<'_>, k: usize| {
@@ -46,7 +61,7 @@ fn master_step_does_not_allocate_once_warm() {
         let n = allocations() - before;
         assert_eq!(
             n, 0,
-            "dead_time = {dead_time}, noise_std = {noise_std}: {n} allocations in 5000 steps"
+            "dead_time = {dead_time}, noise_std = {noise_std}, freq_scale = {freq_scale}, u_sat = {u_sat}: {n} allocations in 5000 steps"
         );
         assert!(y.iter().all(|v| v.is_finite()));
     }

@@ -151,6 +151,23 @@ impl BlockStateSpace {
         (a, b, c)
     }
 
+    /// The model with every element G_ij(s) replaced by G_ij(s/α): all poles and zeros
+    /// multiplied by α, the DC gain kept (α > 1 a faster plant, α < 1 a slower one).
+    ///
+    /// On the realization: C (s/α·I − A)⁻¹ B = C (sI − αA)⁻¹ (αB), so each block becomes
+    /// (αA, αB, C), an exact realization of the scaled element in the same coordinates
+    /// (the ZOH of the scaled block stays exact). α = 1 returns an identical copy.
+    pub fn frequency_scaled(&self, alpha: f64) -> BlockStateSpace {
+        let mut scaled = self.clone();
+        if alpha != 1.0 {
+            for blk in &mut scaled.blocks {
+                blk.a *= alpha;
+                blk.b *= alpha;
+            }
+        }
+        scaled
+    }
+
     /// Continuous DC gain G(0) = −C A⁻¹ B (p×m), by an LU solve per block.
     pub fn dc_gain(&self) -> Result<DMatrix<f64>, DcGainError> {
         let mut g = DMatrix::zeros(self.n_outputs, self.n_inputs);

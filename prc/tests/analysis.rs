@@ -232,8 +232,7 @@ fn exact_dead_time_model_matches_the_plant_simulator() {
             y_start: vec![0.0, 0.0],
             gain: gain.to_vec(),
             dead_time: tau,
-            noise_std: 0.0,
-            noise_seed: 1,
+            ..PlantParams::arm()
         };
         let mut plant = Plant::new(&ss, &params, &[0.0, 0.0]).unwrap();
         let dp = sampled_plant(

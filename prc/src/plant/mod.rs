@@ -1,7 +1,9 @@
 //! The ArmPlant simulator wrapped by the plant FMU (SPEC §4, §5).
 //!
-//! The model is driven by v_i(t) = gain_i · u_i(t − dead_time) + d_i(t), with u and
-//! d held constant over each step (ZOH). A step is integrated exactly: within
+//! The model is driven by v_i(t) = gain_i · sat_i(u_i)(t − dead_time) + d_i(t), with u
+//! and d held constant over each step (ZOH) and sat_i the actuator saturation (u clipped
+//! to ±u_sat_i). The model itself may be frequency scaled (`freq_scale` α: every
+//! element G_ij(s) → G_ij(s/α), [`BlockStateSpace::frequency_scaled`]). A step is integrated exactly: within
 //! [t, t+h] the delayed input switches where earlier steps' inputs, shifted by the
 //! dead time, begin; every piece is advanced with the exact ZOH of its length.
 //!
@@ -45,6 +47,21 @@ pub struct PlantParams {
     pub noise_std: f64,
     /// Seed of the noise generator.
     pub noise_seed: u64,
+    /// Frequency scale α > 0 of the model: every element G_ij(s) → G_ij(s/α), all poles
+    /// and zeros times α, DC gain kept (1 = nominal).
+    pub freq_scale: f64,
+    /// Actuator saturation per input: u_j is clipped to ±u_sat[j] before the gain and the
+    /// dead time. Each > 0; ∞ or ≥ [`NO_SATURATION`] means none; an empty vector means none
+    /// on any input.
+    pub u_sat: Vec<f64>,
+}
+
+/// A saturation level at or above this (or ∞) means no saturation.
+pub const NO_SATURATION: f64 = 1e300;
+
+/// sat(u) = u clipped to [−s, s] (s = ∞: u itself); s > 0.
+pub fn saturate(u: f64, s: f64) -> f64 {
+    u.clamp(-s, s)
 }
 
 impl PlantParams {
@@ -57,6 +74,8 @@ impl PlantParams {
             dead_time: 0.0,
             noise_std: 0.0,
             noise_seed: 1,
+            freq_scale: 1.0,
+            u_sat: Vec::new(),
         }
     }
 }
@@ -124,6 +143,10 @@ pub struct PlantState {
     pub dead_time: f64,
     /// Noise standard deviation in force.
     pub noise_std: f64,
+    /// Frequency scale of the model the state belongs to.
+    pub freq_scale: f64,
+    /// Saturation levels in force, one per input (∞ = none).
+    pub u_sat: Vec<f64>,
     /// The delay line, oldest first; the first entry is in force now.
     pub history: Vec<DelayEntry>,
     /// xoshiro256++ state of the noise generator.
@@ -312,6 +335,44 @@ fn check_len(name: &'static str, found: usize, expected: usize) -> Result<(), Pl
     }
 }
 
+/// The saturation levels per input (∞ = none) from `u_sat` (empty = none); each must be
+/// > 0, ≥ [`NO_SATURATION`] means none.
+fn saturation_levels(u_sat: &[f64], m: usize) -> Result<Vec<f64>, PlantError> {
+    if u_sat.is_empty() {
+        return Ok(vec![f64::INFINITY; m]);
+    }
+    check_len("u_sat", u_sat.len(), m)?;
+    u_sat
+        .iter()
+        .enumerate()
+        .map(|(j, &s)| {
+            if s.is_nan() || s <= 0.0 {
+                Err(PlantError::Value {
+                    name: format!("u{}_sat", j + 1),
+                    value: s,
+                    allowed: "> 0 (>= 1e300: no saturation)",
+                })
+            } else if s >= NO_SATURATION {
+                Ok(f64::INFINITY)
+            } else {
+                Ok(s)
+            }
+        })
+        .collect()
+}
+
+fn check_freq_scale(alpha: f64) -> Result<(), PlantError> {
+    if alpha.is_finite() && alpha > 0.0 {
+        Ok(())
+    } else {
+        Err(PlantError::Value {
+            name: "freq_scale".into(),
+            value: alpha,
+            allowed: "finite and > 0",
+        })
+    }
+}
+
 /// Checks gain, dead time and noise level (shared by `new` and `restore`).
 fn check_params(gain: &[f64], dead_time: f64, noise_std: f64) -> Result<(), PlantError> {
     for (j, &g) in gain.iter().enumerate() {
@@ -334,9 +395,13 @@ fn check_params(gain: &[f64], dead_time: f64, noise_std: f64) -> Result<(), Plan
     Ok(())
 }
 
-/// The arm plant: exact ZOH simulation with input gains, dead time and noise.
+/// The arm plant: exact ZOH simulation with input gains, dead time, saturation, frequency
+/// scaling and noise.
 #[derive(Debug, Clone)]
 pub struct Plant {
+    freq_scale: f64,
+    /// Saturation level per input (∞ = none).
+    sat: Vec<f64>,
     n_inputs: usize,
     n_outputs: usize,
     blocks: Vec<BlockInfo>,
@@ -358,12 +423,23 @@ impl Plant {
     /// A plant at rest at `params.y_start` with the input disturbance at `d0`.
     ///
     /// The drive v* = G(0)⁻¹ y_start is held since t = −∞: x(0) = −A⁻¹B v* per block
-    /// and the delay line holds gain·u = v* − d0, so y(0) = y_start for any gain.
+    /// and the delay line holds gain·u = v* − d0, so y(0) = y_start for any gain. The drive
+    /// before the start is not saturated (it is the state the plant is in, not a command);
+    /// if |v* − d0| / gain exceeds u_sat, no admissible command holds the rest. With
+    /// `freq_scale` α ≠ 1 the plant is the scaled model (same DC gain, so the same v*).
     pub fn new(
         model: &BlockStateSpace,
         params: &PlantParams,
         d0: &[f64],
     ) -> Result<Plant, PlantError> {
+        check_freq_scale(params.freq_scale)?;
+        let scaled;
+        let model = if params.freq_scale == 1.0 {
+            model
+        } else {
+            scaled = model.frequency_scaled(params.freq_scale);
+            &scaled
+        };
         let (p, m) = (model.n_outputs, model.n_inputs);
         let mut blocks = Vec::with_capacity(model.blocks.len());
         let mut offset = 0;
@@ -398,6 +474,7 @@ impl Plant {
             check_finite(format!("d{}", j + 1), d)?;
         }
         check_params(&params.gain, params.dead_time, params.noise_std)?;
+        let sat = saturation_levels(&params.u_sat, m)?;
 
         let v_star = rest_drive(model, &params.y_start)?;
         let mut x = DVector::zeros(offset);
@@ -425,6 +502,8 @@ impl Plant {
 
         let max_n = blocks.iter().map(|b| b.n).max().unwrap_or(0);
         let mut plant = Plant {
+            freq_scale: params.freq_scale,
+            sat,
             n_inputs: m,
             n_outputs: p,
             blocks,
@@ -478,6 +557,16 @@ impl Plant {
         self.noise_std
     }
 
+    /// The frequency scale α of the model.
+    pub fn freq_scale(&self) -> f64 {
+        self.freq_scale
+    }
+
+    /// The saturation level per input (∞ = none).
+    pub fn u_sat(&self) -> &[f64] {
+        &self.sat
+    }
+
     /// Measured outputs y(t_k) = C x(t_k) + noise_k at the current point.
     pub fn outputs(&self) -> &[f64] {
         &self.y
@@ -518,8 +607,8 @@ impl Plant {
 
         // This step's input enters the delay line with age 0.
         self.history.push_back((0.0, 0, h));
-        for (g, uj) in self.gain.iter().zip(u) {
-            self.values.push_back(g * uj);
+        for ((g, &uj), &s) in self.gain.iter().zip(u).zip(&self.sat) {
+            self.values.push_back(g * saturate(uj, s));
         }
 
         let tol = TIME_TOL * h.max(self.dead_time);
@@ -613,6 +702,8 @@ impl Plant {
             gain: self.gain.clone(),
             dead_time: self.dead_time,
             noise_std: self.noise_std,
+            freq_scale: self.freq_scale,
+            u_sat: self.sat.clone(),
             history: self
                 .history
                 .iter()
@@ -655,6 +746,16 @@ impl Plant {
             return bad("non-finite state or output".into());
         }
         check_params(&s.gain, s.dead_time, s.noise_std)?;
+        if s.freq_scale.to_bits() != self.freq_scale.to_bits() {
+            return bad(format!(
+                "freq_scale {} differs from the plant's {}",
+                s.freq_scale, self.freq_scale
+            ));
+        }
+        let sat = saturation_levels(&s.u_sat, m)?;
+        if s.u_sat.len() != m {
+            return bad("u_sat count differs".into());
+        }
         if s.history.is_empty() {
             return bad("empty delay line".into());
         }
@@ -686,6 +787,7 @@ impl Plant {
         self.gain.copy_from_slice(&s.gain);
         self.dead_time = s.dead_time;
         self.noise_std = s.noise_std;
+        self.sat = sat;
         self.history.clear();
         self.values.clear();
         for e in &s.history {

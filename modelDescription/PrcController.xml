@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PredictiveRepetitiveController"
-  guid="{9f9c48e7-88d9-a5f6-1035-b66d89d4c8ef}"
+  guid="{0559aada-77a4-9324-bbf0-58394ca5d4e5}"
   description="Observer-based predictive repetitive controller: a disturbance observer with an internal model of the periodic reference, an MPC on the plant model, u = u~ - mu^, optional input/rate/output constraints solved as a QP"
   version="0.1.0"
   generationTool="prc-fmu 0.1.0"
@@ -197,6 +197,14 @@
     <!-- index 40 -->
     <ScalarVariable name="laguerre_n" valueReference="39" description="Laguerre functions per input (Wang 2009); 0 = the paper&apos;s pulse basis with Nc moves" causality="parameter" variability="fixed" initial="exact">
       <Integer start="0" min="0" max="10000"/>
+    </ScalarVariable>
+    <!-- index 41 -->
+    <ScalarVariable name="start_periodic" valueReference="40" description="Start the observer and u(-1) on the periodic steady state of the design model&apos;s loop for the built-in reference (needs reference_source = 0, start_at_rest = true)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 42 -->
+    <ScalarVariable name="design_delay" valueReference="41" description="Samples d of input delay in the design model (0..100): design for a plant dead time of d*Ts" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0" min="0" max="100"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -12,8 +12,8 @@ use fmi2_slave::{
 };
 use prc::constraints::{Limits, QpStatus};
 use prc::controller::{
-    Controller, ControllerConfig, ControllerState, basis_from_code, form_from_code,
-    weighting_from_code,
+    Controller, ControllerConfig, ControllerState, MAX_DESIGN_DELAY, basis_from_code,
+    form_from_code, weighting_from_code,
 };
 use prc::discretize::DiscreteModel;
 use prc::model::TfModel;
@@ -102,6 +102,10 @@ pub mod vr {
     pub const LAGUERRE_A: u32 = 38;
     /// Parameter laguerre_n.
     pub const LAGUERRE_N: u32 = 39;
+    /// Parameter start_periodic.
+    pub const START_PERIODIC: u32 = 40;
+    /// Parameter design_delay.
+    pub const DESIGN_DELAY: u32 = 41;
 }
 
 use vr::*;
@@ -141,7 +145,7 @@ const fn limit(
     }
 }
 
-static VARIABLES: [Variable; 40] = [
+static VARIABLES: [Variable; 42] = [
     Variable::real("y1", Y1)
         .input(Start::Real(0.0), Variability::Continuous)
         .unit("deg")
@@ -323,6 +327,17 @@ static VARIABLES: [Variable; 40] = [
         .describe(
             "Laguerre functions per input (Wang 2009); 0 = the paper's pulse basis with Nc moves",
         ),
+    Variable::boolean("start_periodic", START_PERIODIC)
+        .parameter(Start::Boolean(false))
+        .describe(
+            "Start the observer and u(-1) on the periodic steady state of the design model's loop for the built-in reference (needs reference_source = 0, start_at_rest = true)",
+        ),
+    Variable::integer("design_delay", DESIGN_DELAY)
+        .parameter(Start::Integer(0))
+        .range(0.0, MAX_DESIGN_DELAY as f64)
+        .describe(
+            "Samples d of input delay in the design model (0..100): design for a plant dead time of d*Ts",
+        ),
 ];
 
 static UNITS: [Unit; 2] = [Unit::DEGREE, Unit::SECOND];
@@ -417,6 +432,8 @@ fn config_from(v: &Values) -> Result<ControllerConfig, String> {
         },
         basis,
         start_at_rest: v.b(START_AT_REST),
+        start_periodic: v.b(START_PERIODIC),
+        design_delay: int(DESIGN_DELAY, "design_delay")?,
     })
 }
 
@@ -456,14 +473,27 @@ impl PrcController {
             blocks.push((offset, b.ad.nrows()));
             offset += b.ad.nrows();
         }
-        let mut ctrl = Controller::design_with_blocks(
-            key.config.clone(),
-            &dm.am,
-            &dm.bm,
-            &dm.cm,
-            Some(&blocks),
-            &key.r0,
-        )
+        let mut ctrl = match source {
+            ReferenceSource::Builtin => {
+                let (ts, period) = (key.config.ts, key.config.period);
+                Controller::design_with_reference(
+                    key.config.clone(),
+                    &dm.am,
+                    &dm.bm,
+                    &dm.cm,
+                    Some(&blocks),
+                    &|k, r| r.copy_from_slice(&pick_and_place(k, ts, period)),
+                )
+            }
+            ReferenceSource::External => Controller::design_with_blocks(
+                key.config.clone(),
+                &dm.am,
+                &dm.bm,
+                &dm.cm,
+                Some(&blocks),
+                &key.r0,
+            ),
+        }
         .map_err(|e| e.to_string())?;
         let output_limits = ctrl.constraints().is_some_and(|c| c.has_output_limits());
         let mut running = Running {
@@ -539,6 +569,11 @@ impl Model for PrcController {
             _ => ReferenceSource::External,
         };
         let config = config_from(v)?;
+        if config.start_periodic && source == ReferenceSource::External {
+            return Err(
+                "invalid parameter `start_periodic` = true: must be false with reference_source = 1 (external reference): the periodic start is computed for the built-in reference over one period".into(),
+            );
+        }
         let r0 = match source {
             ReferenceSource::Builtin => {
                 config.validate().map_err(|e| e.to_string())?;
@@ -572,6 +607,21 @@ impl Model for PrcController {
                     c.u()[1]
                 )
             });
+            if let Some(p) = running.ctrl.periodic_start() {
+                ctx.logger.event(|| {
+                    format!(
+                        "PrcController periodic start: spectral radius of Am - Bm*K {:.4}, reciprocal condition of I - Phi_N {:.1e} (observer error) / {:.1e} (plant), one-period residual {:.1e}, nominal periodic error RMS ({:.4}, {:.4}) deg, max ({:.4}, {:.4}) deg",
+                        p.spectral_radius,
+                        p.rcond_observer,
+                        p.rcond_plant,
+                        p.residual,
+                        p.rms_error[0],
+                        p.rms_error[1],
+                        p.max_error[0],
+                        p.max_error[1]
+                    )
+                });
+            }
             self.running = Some(running);
         }
         let running = self.running.as_ref().expect("designed above");

@@ -115,7 +115,20 @@ fn unconstrained_steps_do_not_allocate() {
         ],
         ..Params::default()
     };
-    for (name, p) in [("Table 1", Params::default()), ("robust K = 40", robust)] {
+    // (The plant here has no dead time; the robust loop tolerates the design's extra one.)
+    let robust_delayed_periodic = Params {
+        ints: [robust.ints.as_slice(), &[(vr::DESIGN_DELAY, 1)]].concat(),
+        bools: vec![(vr::START_PERIODIC, true)],
+        ..Params::default()
+    };
+    for (name, p) in [
+        ("Table 1", Params::default()),
+        ("robust K = 40", robust),
+        (
+            "robust, design_delay 1, start_periodic",
+            robust_delayed_periodic,
+        ),
+    ] {
         let (c, _) = run(&p, 5, 1200);
         assert_eq!(c.qp_steps, 0);
         assert_eq!(c.other_allocs, 0, "{name}: {c:?}");

@@ -1,6 +1,7 @@
 //! Cost of the design at initialization (issue 6): realization (ccf16), ZOH, internal
 //! model, augmented model, filter DARE + Kob, MPC gain and the at-rest start, i.e. what
-//! `fmi2ExitInitializationMode` of the controller FMU does with a built-in reference.
+//! `fmi2ExitInitializationMode` of the controller FMU does with a built-in reference; and
+//! the same with the periodic start (`start_periodic`: the lifted one-period map).
 
 mod common;
 
@@ -34,6 +35,18 @@ fn design(c: &mut Criterion) {
                 &ControllerConfig::robust(),
             )))
         })
+    });
+    let periodic = |base: ControllerConfig| ControllerConfig {
+        start_periodic: true,
+        ..base
+    };
+    g.bench_function("k2_companion_table1_periodic_start", |b| {
+        let cfg = periodic(ControllerConfig::default());
+        b.iter(|| black_box(common::design_with_reference_from_scratch(black_box(&cfg))))
+    });
+    g.bench_function("k40_robust_periodic_start", |b| {
+        let cfg = periodic(ControllerConfig::robust());
+        b.iter(|| black_box(common::design_with_reference_from_scratch(black_box(&cfg))))
     });
     g.finish();
 }

@@ -55,6 +55,29 @@ pub fn design_from_scratch(cfg: &ControllerConfig) -> Controller {
     .expect("design")
 }
 
+/// [`design_from_scratch`] through `design_with_reference` with the built-in reference,
+/// as the FMU does it (needed for `start_periodic`).
+pub fn design_with_reference_from_scratch(cfg: &ControllerConfig) -> Controller {
+    let ss = ccf16(&TfModel::arm()).expect("arm model");
+    let dm = DiscreteModel::new(&ss, cfg.ts).expect("ZOH");
+    let mut blocks = Vec::new();
+    let mut off = 0;
+    for b in &dm.blocks {
+        blocks.push((off, b.ad.nrows()));
+        off += b.ad.nrows();
+    }
+    let (ts, period) = (cfg.ts, cfg.period);
+    Controller::design_with_reference(
+        cfg.clone(),
+        &dm.am,
+        &dm.bm,
+        &dm.cm,
+        Some(&blocks),
+        &|k, r| r.copy_from_slice(&prc::trajectory::pick_and_place(k, ts, period)),
+    )
+    .expect("design")
+}
+
 /// A recorded closed loop (nominal arm = design model, pick-and-place reference): the
 /// measurements y(k) and references r(k) the controller saw, to replay them step by
 /// step from `start` (replaying reproduces the loop exactly: the controller is

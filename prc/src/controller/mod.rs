@@ -16,11 +16,16 @@ use crate::dare::DareOptions;
 use crate::internal_model::{InternalModel, InternalModelError, InternalModelForm};
 use crate::mpc::{Mpc, MpcError};
 use crate::observer::{ObserverDesign, ObserverError, design_observer};
-use nalgebra::{DMatrix, DVector, DVectorView};
+use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
+mod access;
+mod blocks;
 mod config;
 mod start;
+
+pub use blocks::detect_blocks;
+use blocks::{check_blocks, pack_blocks};
 
 pub use config::{
     ConfigError, ControllerConfig, MAX_DESIGN_DELAY, basis_from_code, form_from_code,
@@ -173,68 +178,6 @@ pub struct Controller {
     preview: Vec<f64>,
 }
 
-/// Finest partition of 0..n into contiguous diagonal blocks of `a` (entries outside the
-/// blocks are exactly zero), as (offset, size).
-pub fn detect_blocks(a: &DMatrix<f64>) -> Vec<(usize, usize)> {
-    let n = a.nrows();
-    // reach[r]: the largest index coupled to r in either direction.
-    let reach: Vec<usize> = (0..n)
-        .map(|r| {
-            (0..n)
-                .rev()
-                .find(|&j| a[(r, j)] != 0.0 || a[(j, r)] != 0.0)
-                .unwrap_or(r)
-                .max(r)
-        })
-        .collect();
-    let mut blocks = Vec::new();
-    let mut start = 0;
-    while start < n {
-        let mut end = reach[start];
-        let mut r = start;
-        while r <= end {
-            end = end.max(reach[r]);
-            r += 1;
-        }
-        blocks.push((start, end + 1 - start));
-        start = end + 1;
-    }
-    blocks
-}
-
-fn check_blocks(a: &DMatrix<f64>, blocks: &[(usize, usize)]) -> Result<(), DesignError> {
-    let n = a.nrows();
-    let mut next = 0;
-    let mut owner = vec![0usize; n];
-    for (b, &(off, size)) in blocks.iter().enumerate() {
-        if off != next || size == 0 {
-            return Err(DesignError::Blocks(format!(
-                "block {b} = ({off}, {size}) does not start at {next} or is empty"
-            )));
-        }
-        for o in owner.iter_mut().skip(off).take(size) {
-            *o = b;
-        }
-        next = off + size;
-    }
-    if next != n {
-        return Err(DesignError::Blocks(format!(
-            "blocks cover {next} of {n} states"
-        )));
-    }
-    for i in 0..n {
-        for j in 0..n {
-            if owner[i] != owner[j] && a[(i, j)] != 0.0 {
-                return Err(DesignError::Blocks(format!(
-                    "Am[{i}, {j}] = {} lies outside the blocks",
-                    a[(i, j)]
-                )));
-            }
-        }
-    }
-    Ok(())
-}
-
 fn check_finite(what: &'static str, v: &[f64]) -> Result<(), StepError> {
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(StepError::NonFinite {
@@ -256,17 +199,6 @@ fn check_len(what: &'static str, v: &[f64], expected: usize) -> Result<(), StepE
             got: v.len(),
         })
     }
-}
-
-/// The diagonal blocks (offset, size) of `a`, each column-major, one after the other.
-fn pack_blocks(a: &DMatrix<f64>, blocks: &[(usize, usize)]) -> Vec<f64> {
-    let mut packed = Vec::with_capacity(blocks.iter().map(|&(_, s)| s * s).sum());
-    for &(off, size) in blocks {
-        for j in 0..size {
-            packed.extend(a.view((off, off + j), (size, 1)).iter());
-        }
-    }
-    packed
 }
 
 /// `acc[i] += a[i] * x` over the common length (one column of a matrix-vector product,
@@ -783,120 +715,5 @@ impl Controller {
         self.mu.copy_from_slice(&s.mu);
         self.qp_status = s.qp_status;
         Ok(())
-    }
-
-    /// The configuration designed for.
-    pub fn config(&self) -> &ControllerConfig {
-        &self.config
-    }
-
-    /// N, samples per period.
-    pub fn period_samples(&self) -> usize {
-        self.period_samples
-    }
-
-    /// n, states of the design model (the plant model's plus design_delay·m delay states:
-    /// x̂m = ẑ[..n]); m, inputs (= outputs).
-    pub fn dims(&self) -> (usize, usize) {
-        (self.n, self.m)
-    }
-
-    /// The internal model (Ad, Cd).
-    pub fn internal_model(&self) -> &InternalModel {
-        &self.im
-    }
-
-    /// The augmented model (Ao, Bo, Co) of eq. 5.
-    pub fn augmented(&self) -> &AugmentedModel {
-        &self.aug
-    }
-
-    /// Ao.
-    pub fn ao(&self) -> &DMatrix<f64> {
-        &self.aug.ao
-    }
-
-    /// Bo.
-    pub fn bo(&self) -> &DMatrix<f64> {
-        &self.aug.bo
-    }
-
-    /// Co.
-    pub fn co(&self) -> &DMatrix<f64> {
-        &self.aug.co
-    }
-
-    /// Kob.
-    pub fn kob(&self) -> &DMatrix<f64> {
-        &self.obs.kob
-    }
-
-    /// The observer design (Kob, P, Q, R, DARE figures).
-    pub fn observer(&self) -> &ObserverDesign {
-        &self.obs
-    }
-
-    /// Doubling steps of the observer DARE.
-    pub fn dare_iterations(&self) -> usize {
-        self.obs.dare_iterations
-    }
-
-    /// Relative residual of the observer DARE.
-    pub fn dare_residual(&self) -> f64 {
-        self.obs.dare_residual
-    }
-
-    /// The predictive controller (Fx, Φ, H, gains).
-    pub fn mpc(&self) -> &Mpc {
-        &self.mpc
-    }
-
-    /// K, ũ = −K x̂m.
-    pub fn mpc_gain(&self) -> &DMatrix<f64> {
-        &self.mpc.gain
-    }
-
-    /// The unconstrained control law u = −Kz ẑ with Kz = [K, Cd].
-    pub fn state_feedback(&self) -> DMatrix<f64> {
-        let mut kz = DMatrix::zeros(self.m, self.aug.nz());
-        kz.view_mut((0, 0), (self.m, self.n))
-            .copy_from(&self.mpc.gain);
-        kz.view_mut((0, self.n), (self.m, self.im.dim()))
-            .copy_from(&self.im.cd);
-        kz
-    }
-
-    /// The constrained-move solver, if limits are active.
-    pub fn constraints(&self) -> Option<&ConstrainedMpc> {
-        self.constrained.as_ref()
-    }
-
-    /// The diagonal blocks (offset, size) of Am used by the observer step.
-    pub fn blocks(&self) -> &[(usize, usize)] {
-        &self.blocks
-    }
-
-    /// Am, Bm, Cm of the plant model as given (without a delay chain).
-    pub fn model(&self) -> (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>) {
-        (&self.am, &self.bm, &self.cm)
-    }
-
-    /// (Am', Bm', Cm') of the design model: the plant model with the `design_delay` chain
-    /// ([`crate::delay`]), or the plant model itself without delay.
-    pub fn design_model(&self) -> (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>) {
-        match &self.delayed {
-            Some((a, b, c)) => (a, b, c),
-            None => self.model(),
-        }
-    }
-
-    /// Figures of the periodic start (`start_periodic`), if it was used.
-    pub fn periodic_start(&self) -> Option<&PeriodicStart> {
-        self.periodic.as_ref()
-    }
-
-    /// x̂m(k) as a view.
-    pub fn xm_hat(&self) -> DVectorView<'_, f64> {
-        self.z.rows(0, self.n)
     }
 }

@@ -1,7 +1,9 @@
 //! The ArmPlant simulator wrapped by the plant FMU (SPEC §4, §5).
 //!
-//! The model is driven by v_i(t) = gain_i · u_i(t − dead_time) + d_i(t), with u and
-//! d held constant over each step (ZOH). A step is integrated exactly: within
+//! The model is driven by v_i(t) = gain_i · sat_i(u_i)(t − dead_time) + d_i(t), with u
+//! and d held constant over each step (ZOH) and sat_i the actuator saturation (u clipped
+//! to ±u_sat_i). The model itself may be frequency scaled (`freq_scale` α: every
+//! element G_ij(s) → G_ij(s/α), [`BlockStateSpace::frequency_scaled`]). A step is integrated exactly: within
 //! [t, t+h] the delayed input switches where earlier steps' inputs, shifted by the
 //! dead time, begin; every piece is advanced with the exact ZOH of its length.
 //!
@@ -45,6 +47,21 @@ pub struct PlantParams {
     pub noise_std: f64,
     /// Seed of the noise generator.
     pub noise_seed: u64,
+    /// Frequency scale α > 0 of the model: every element G_ij(s) → G_ij(s/α), all poles
+    /// and zeros times α, DC gain kept (1 = nominal).
+    pub freq_scale: f64,
+    /// Actuator saturation per input: u_j is clipped to ±u_sat[j] before the gain and the
+    /// dead time. Each > 0; ∞ or ≥ [`NO_SATURATION`] means none; an empty vector means none
+    /// on any input.
+    pub u_sat: Vec<f64>,
+}
+
+/// A saturation level at or above this (or ∞) means no saturation.
+pub const NO_SATURATION: f64 = 1e300;
+
+/// sat(u) = u clipped to [−s, s] (s = ∞: u itself); s > 0.
+pub fn saturate(u: f64, s: f64) -> f64 {
+    u.clamp(-s, s)
 }
 
 impl PlantParams {
@@ -57,6 +74,8 @@ impl PlantParams {
             dead_time: 0.0,
             noise_std: 0.0,
             noise_seed: 1,
+            freq_scale: 1.0,
+            u_sat: Vec::new(),
         }
     }
 }
@@ -124,6 +143,10 @@ pub struct PlantState {
     pub dead_time: f64,
     /// Noise standard deviation in force.
     pub noise_std: f64,
+    /// Frequency scale of the model the state belongs to.
+    pub freq_scale: f64,
+    /// Saturation levels in force, one per input (∞ = none).
+    pub u_sat: Vec<f64>,
     /// The delay line, oldest first; the first entry is in force now.
     pub history: Vec<DelayEntry>,
     /// xoshiro256++ state of the noise generator.
@@ -204,60 +227,6 @@ impl ZohCache {
     }
 }
 
-/// Deterministic standard-normal samples: xoshiro256++ seeded by splitmix64,
-/// Box–Muller transform (both samples of a pair are used).
-#[derive(Debug, Clone)]
-struct NormalRng {
-    s: [u64; 4],
-    spare: Option<f64>,
-}
-
-impl NormalRng {
-    fn new(seed: u64) -> NormalRng {
-        let mut z = seed;
-        let mut splitmix = || {
-            z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut r = z;
-            r = (r ^ (r >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            r = (r ^ (r >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            r ^ (r >> 31)
-        };
-        NormalRng {
-            s: [splitmix(), splitmix(), splitmix(), splitmix()],
-            spare: None,
-        }
-    }
-
-    fn next_u64(&mut self) -> u64 {
-        let s = &mut self.s;
-        let result = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        result
-    }
-
-    /// Uniform in [0, 1) with 53 random bits.
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    fn normal(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
-        // 1 − U ∈ (0, 1], so the logarithm is finite.
-        let r = (-2.0 * (1.0 - self.uniform()).ln()).sqrt();
-        let theta = 2.0 * std::f64::consts::PI * self.uniform();
-        self.spare = Some(r * theta.sin());
-        r * theta.cos()
-    }
-}
-
 /// The constant drive v* = G(0)⁻¹ y_start that holds the plant at rest at `y_start`
 /// (continuous DC gain, so it is the same for every step size; SPEC §5).
 pub fn rest_drive(model: &BlockStateSpace, y_start: &[f64]) -> Result<Vec<f64>, PlantError> {
@@ -312,6 +281,44 @@ fn check_len(name: &'static str, found: usize, expected: usize) -> Result<(), Pl
     }
 }
 
+/// The saturation levels per input (∞ = none) from `u_sat` (empty = none); each must be
+/// > 0, ≥ [`NO_SATURATION`] means none.
+fn saturation_levels(u_sat: &[f64], m: usize) -> Result<Vec<f64>, PlantError> {
+    if u_sat.is_empty() {
+        return Ok(vec![f64::INFINITY; m]);
+    }
+    check_len("u_sat", u_sat.len(), m)?;
+    u_sat
+        .iter()
+        .enumerate()
+        .map(|(j, &s)| {
+            if s.is_nan() || s <= 0.0 {
+                Err(PlantError::Value {
+                    name: format!("u{}_sat", j + 1),
+                    value: s,
+                    allowed: "> 0 (>= 1e300: no saturation)",
+                })
+            } else if s >= NO_SATURATION {
+                Ok(f64::INFINITY)
+            } else {
+                Ok(s)
+            }
+        })
+        .collect()
+}
+
+fn check_freq_scale(alpha: f64) -> Result<(), PlantError> {
+    if alpha.is_finite() && alpha > 0.0 {
+        Ok(())
+    } else {
+        Err(PlantError::Value {
+            name: "freq_scale".into(),
+            value: alpha,
+            allowed: "finite and > 0",
+        })
+    }
+}
+
 /// Checks gain, dead time and noise level (shared by `new` and `restore`).
 fn check_params(gain: &[f64], dead_time: f64, noise_std: f64) -> Result<(), PlantError> {
     for (j, &g) in gain.iter().enumerate() {
@@ -334,9 +341,13 @@ fn check_params(gain: &[f64], dead_time: f64, noise_std: f64) -> Result<(), Plan
     Ok(())
 }
 
-/// The arm plant: exact ZOH simulation with input gains, dead time and noise.
+/// The arm plant: exact ZOH simulation with input gains, dead time, saturation, frequency
+/// scaling and noise.
 #[derive(Debug, Clone)]
 pub struct Plant {
+    freq_scale: f64,
+    /// Saturation level per input (∞ = none).
+    sat: Vec<f64>,
     n_inputs: usize,
     n_outputs: usize,
     blocks: Vec<BlockInfo>,
@@ -358,12 +369,23 @@ impl Plant {
     /// A plant at rest at `params.y_start` with the input disturbance at `d0`.
     ///
     /// The drive v* = G(0)⁻¹ y_start is held since t = −∞: x(0) = −A⁻¹B v* per block
-    /// and the delay line holds gain·u = v* − d0, so y(0) = y_start for any gain.
+    /// and the delay line holds gain·u = v* − d0, so y(0) = y_start for any gain. The drive
+    /// before the start is not saturated (it is the state the plant is in, not a command);
+    /// if |v* − d0| / gain exceeds u_sat, no admissible command holds the rest. With
+    /// `freq_scale` α ≠ 1 the plant is the scaled model (same DC gain, so the same v*).
     pub fn new(
         model: &BlockStateSpace,
         params: &PlantParams,
         d0: &[f64],
     ) -> Result<Plant, PlantError> {
+        check_freq_scale(params.freq_scale)?;
+        let scaled;
+        let model = if params.freq_scale == 1.0 {
+            model
+        } else {
+            scaled = model.frequency_scaled(params.freq_scale);
+            &scaled
+        };
         let (p, m) = (model.n_outputs, model.n_inputs);
         let mut blocks = Vec::with_capacity(model.blocks.len());
         let mut offset = 0;
@@ -398,6 +420,7 @@ impl Plant {
             check_finite(format!("d{}", j + 1), d)?;
         }
         check_params(&params.gain, params.dead_time, params.noise_std)?;
+        let sat = saturation_levels(&params.u_sat, m)?;
 
         let v_star = rest_drive(model, &params.y_start)?;
         let mut x = DVector::zeros(offset);
@@ -425,6 +448,8 @@ impl Plant {
 
         let max_n = blocks.iter().map(|b| b.n).max().unwrap_or(0);
         let mut plant = Plant {
+            freq_scale: params.freq_scale,
+            sat,
             n_inputs: m,
             n_outputs: p,
             blocks,
@@ -478,6 +503,16 @@ impl Plant {
         self.noise_std
     }
 
+    /// The frequency scale α of the model.
+    pub fn freq_scale(&self) -> f64 {
+        self.freq_scale
+    }
+
+    /// The saturation level per input (∞ = none).
+    pub fn u_sat(&self) -> &[f64] {
+        &self.sat
+    }
+
     /// Measured outputs y(t_k) = C x(t_k) + noise_k at the current point.
     pub fn outputs(&self) -> &[f64] {
         &self.y
@@ -518,8 +553,8 @@ impl Plant {
 
         // This step's input enters the delay line with age 0.
         self.history.push_back((0.0, 0, h));
-        for (g, uj) in self.gain.iter().zip(u) {
-            self.values.push_back(g * uj);
+        for ((g, &uj), &s) in self.gain.iter().zip(u).zip(&self.sat) {
+            self.values.push_back(g * saturate(uj, s));
         }
 
         let tol = TIME_TOL * h.max(self.dead_time);
@@ -613,6 +648,8 @@ impl Plant {
             gain: self.gain.clone(),
             dead_time: self.dead_time,
             noise_std: self.noise_std,
+            freq_scale: self.freq_scale,
+            u_sat: self.sat.clone(),
             history: self
                 .history
                 .iter()
@@ -655,6 +692,16 @@ impl Plant {
             return bad("non-finite state or output".into());
         }
         check_params(&s.gain, s.dead_time, s.noise_std)?;
+        if s.freq_scale.to_bits() != self.freq_scale.to_bits() {
+            return bad(format!(
+                "freq_scale {} differs from the plant's {}",
+                s.freq_scale, self.freq_scale
+            ));
+        }
+        let sat = saturation_levels(&s.u_sat, m)?;
+        if s.u_sat.len() != m {
+            return bad("u_sat count differs".into());
+        }
         if s.history.is_empty() {
             return bad("empty delay line".into());
         }
@@ -686,6 +733,7 @@ impl Plant {
         self.gain.copy_from_slice(&s.gain);
         self.dead_time = s.dead_time;
         self.noise_std = s.noise_std;
+        self.sat = sat;
         self.history.clear();
         self.values.clear();
         for e in &s.history {
@@ -708,422 +756,8 @@ impl Plant {
     }
 }
 
+mod noise;
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::TfModel;
-    use crate::realization::ccf16;
-    use crate::trajectory::pick_and_place;
+mod tests;
 
-    fn arm() -> BlockStateSpace {
-        ccf16(&TfModel::arm()).unwrap()
-    }
-
-    fn params(gain: [f64; 2], dead_time: f64) -> PlantParams {
-        PlantParams {
-            gain: gain.to_vec(),
-            dead_time,
-            ..PlantParams::arm()
-        }
-    }
-
-    /// Drive u that, with gain 1, holds the default plant at rest.
-    fn u_rest() -> Vec<f64> {
-        rest_drive(&arm(), &PlantParams::arm().y_start).unwrap()
-    }
-
-    /// Outputs at t = 0, h, 2h, ... with input u(t) given per step start.
-    fn run(
-        plant: &mut Plant,
-        h: f64,
-        steps: usize,
-        u: impl Fn(usize) -> Vec<f64>,
-        d: impl Fn(usize) -> Vec<f64>,
-    ) -> Vec<Vec<f64>> {
-        let mut ys = vec![plant.outputs().to_vec()];
-        for k in 0..steps {
-            plant.step(h, &u(k), &d(k)).unwrap();
-            ys.push(plant.outputs().to_vec());
-        }
-        ys
-    }
-
-    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-        a.iter()
-            .zip(b)
-            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
-    }
-
-    #[test]
-    fn defaults_are_the_pick_posture() {
-        let r0 = pick_and_place(0, 0.05, 20.0);
-        let p = PlantParams::arm();
-        assert!((p.y_start[0] - r0[0]).abs() <= 1e-12 && (p.y_start[1] - r0[1]).abs() <= 1e-12);
-    }
-
-    #[test]
-    fn rest_holds_for_gain_mismatch_and_disturbance() {
-        let ss = arm();
-        let v_star = u_rest();
-        let gain = [0.7, 1.3];
-        let d0 = [0.2, -0.15];
-        for tau in [0.0, 0.12] {
-            let mut plant = Plant::new(&ss, &params(gain, tau), &d0).unwrap();
-            let y0 = PlantParams::arm().y_start;
-            assert!(
-                max_diff(plant.outputs(), &y0) <= 1e-13,
-                "{:?}",
-                plant.outputs()
-            );
-            // The input that keeps gain·u + d = v*.
-            let u: Vec<f64> = (0..2).map(|j| (v_star[j] - d0[j]) / gain[j]).collect();
-            let mut worst = 0.0f64;
-            for _ in 0..2000 {
-                plant.step(0.05, &u, &d0).unwrap();
-                worst = worst.max(max_diff(plant.outputs(), &y0));
-            }
-            eprintln!("tau = {tau}: max |y − y_start| over 100 s = {worst:.3e}");
-            assert!(worst <= 1e-12, "{worst}");
-        }
-    }
-
-    #[test]
-    fn step_size_independence() {
-        let ss = arm();
-        let v = u_rest();
-        // Piecewise constant, switching on the 0.05 grid (every 10th 0.05 sample).
-        let u_at = |t: f64| -> Vec<f64> {
-            let k = (t / 0.05 + 1e-9).floor() as i64;
-            let level = ((k / 10) % 5) as f64 - 2.0;
-            vec![v[0] + 3.0 * level, v[1] - 2.0 * level]
-        };
-        for tau in [0.0, 0.12] {
-            let mut coarse = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
-            let mut fine = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
-            let yc = run(
-                &mut coarse,
-                0.05,
-                200,
-                |k| u_at(k as f64 * 0.05),
-                |_| vec![0.0; 2],
-            );
-            let yf = run(
-                &mut fine,
-                0.01,
-                1000,
-                |k| u_at(k as f64 * 0.01),
-                |_| vec![0.0; 2],
-            );
-            let err = (0..=200).fold(0.0f64, |m, k| m.max(max_diff(&yc[k], &yf[5 * k])));
-            eprintln!("tau = {tau}: h 0.05 vs 0.01 max diff {err:.3e}");
-            assert!(err <= 1e-9, "{err}");
-        }
-    }
-
-    #[test]
-    fn dead_time_shifts_the_response() {
-        let ss = arm();
-        let v = u_rest();
-        let stepped = vec![v[0] + 0.5, v[1] - 0.3];
-        let k_step = 20; // the input steps at t = 1.0 s, a grid point of h = 0.05
-        for (tau, shift) in [(0.12, 12usize), (0.03, 3), (0.1, 10), (0.0, 0)] {
-            let mut delayed = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
-            let mut direct = Plant::new(&ss, &params([1.0, 1.0], 0.0), &[0.0, 0.0]).unwrap();
-            let u1 = |k: usize, at: usize| if k < at { v.clone() } else { stepped.clone() };
-            let yd = run(&mut delayed, 0.05, 200, |k| u1(k, k_step), |_| vec![0.0; 2]);
-            // Reference: undelayed, on a 0.01 grid, stepping at 1.0 + τ.
-            let yr = run(
-                &mut direct,
-                0.01,
-                1000,
-                |k| u1(k, 100 + shift),
-                |_| vec![0.0; 2],
-            );
-            let err = (0..=200).fold(0.0f64, |m, k| m.max(max_diff(&yd[k], &yr[5 * k])));
-            eprintln!("tau = {tau}: delayed vs shifted max diff {err:.3e}");
-            assert!(err <= 1e-9, "tau = {tau}: {err}");
-            // The response did move (the test is not vacuous).
-            assert!(max_diff(&yd[200], &yd[0]) > 0.1);
-        }
-    }
-
-    #[test]
-    fn dead_time_on_the_grid_uses_one_segment_per_step() {
-        let ss = arm();
-        let v = u_rest();
-        for (tau, h, keys) in [
-            (0.1, 0.05, 1usize),
-            (0.15, 0.05, 1),
-            (0.0, 0.05, 1),
-            (0.12, 0.05, 3),
-        ] {
-            let mut plant = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
-            for k in 0..100 {
-                let u = vec![v[0] + (k % 7) as f64, v[1]];
-                plant.step(h, &u, &[0.0, 0.0]).unwrap();
-            }
-            let used = plant.cache.keys.iter().filter(|k| !k.is_nan()).count();
-            assert_eq!(used, keys, "tau = {tau}: keys {:?}", plant.cache.keys);
-            // The delay line stays short: ⌈τ/h⌉ + 1 entries at most after pruning.
-            assert!(plant.history.len() <= (tau / h).ceil() as usize + 1);
-        }
-    }
-
-    #[test]
-    fn variable_steps_match_a_fixed_grid() {
-        let ss = arm();
-        let v = u_rest();
-        let tau = 0.12;
-        // Same input (switching every 0.05 s) stepped as 0.02 + 0.03 vs 0.05.
-        let u_k = |k: usize| vec![v[0] + ((k / 3) % 4) as f64, v[1] - ((k / 5) % 3) as f64];
-        let mut a = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
-        let mut b = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
-        let mut err = 0.0f64;
-        for k in 0..200 {
-            a.step(0.05, &u_k(k), &[0.0, 0.0]).unwrap();
-            b.step(0.02, &u_k(k), &[0.0, 0.0]).unwrap();
-            b.step(0.03, &u_k(k), &[0.0, 0.0]).unwrap();
-            err = err.max(max_diff(a.outputs(), b.outputs()));
-        }
-        eprintln!("0.05 vs 0.02+0.03 with tau = {tau}: {err:.3e}");
-        assert!(err <= 1e-9, "{err}");
-    }
-
-    #[test]
-    fn gain_scales_the_response() {
-        let ss = arm();
-        let zero = PlantParams {
-            y_start: vec![0.0, 0.0],
-            ..params([1.0, 1.0], 0.07)
-        };
-        let g2 = PlantParams {
-            gain: vec![2.5, -0.5],
-            ..zero.clone()
-        };
-        // Only one input at a time, so each output scales by that input's gain.
-        for (j, g) in [(0usize, 2.5), (1, -0.5)] {
-            let mut p1 = Plant::new(&ss, &zero, &[0.0, 0.0]).unwrap();
-            let mut p2 = Plant::new(&ss, &g2, &[0.0, 0.0]).unwrap();
-            let u = |k: usize| {
-                let mut u = vec![0.0; 2];
-                u[j] = if k >= 10 { 1.0 + (k % 3) as f64 } else { 0.0 };
-                u
-            };
-            let y1 = run(&mut p1, 0.05, 100, u, |_| vec![0.0; 2]);
-            let y2 = run(&mut p2, 0.05, 100, u, |_| vec![0.0; 2]);
-            let peak = y1.iter().flatten().fold(0.0f64, |m, y| m.max(y.abs()));
-            for (a, b) in y1.iter().zip(&y2) {
-                for i in 0..2 {
-                    assert!(
-                        (b[i] - g * a[i]).abs() <= 1e-12 * peak,
-                        "{} vs {}",
-                        b[i],
-                        g * a[i]
-                    );
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn disturbance_adds_like_an_undelayed_input() {
-        let ss = arm();
-        let v = u_rest();
-        let bump = |k: usize| {
-            if (10..60).contains(&k) {
-                vec![0.4, -0.2]
-            } else {
-                vec![0.0; 2]
-            }
-        };
-        for tau in [0.0, 0.12] {
-            let mut by_d = Plant::new(&ss, &params([0.8, 1.0], tau), &[0.0, 0.0]).unwrap();
-            let mut by_u = Plant::new(&ss, &params([1.0, 1.0], 0.0), &[0.0, 0.0]).unwrap();
-            let u_rest_gain = vec![v[0] / 0.8, v[1]];
-            let yd = run(&mut by_d, 0.05, 120, |_| u_rest_gain.clone(), bump);
-            let yu = run(
-                &mut by_u,
-                0.05,
-                120,
-                |k| {
-                    let b = bump(k);
-                    vec![v[0] + b[0], v[1] + b[1]]
-                },
-                |_| vec![0.0; 2],
-            );
-            let err = yd
-                .iter()
-                .zip(&yu)
-                .fold(0.0f64, |m, (a, b)| m.max(max_diff(a, b)));
-            assert!(err <= 1e-9, "tau = {tau}: {err}");
-        }
-        // d0 ≠ 0 at the start is part of the rest: v* − d0 is in the delay line.
-        let mut p = Plant::new(&ss, &params([1.0, 1.0], 0.2), &[1.0, 2.0]).unwrap();
-        let u = vec![v[0] - 1.0, v[1] - 2.0];
-        for _ in 0..50 {
-            p.step(0.05, &u, &[1.0, 2.0]).unwrap();
-        }
-        assert!(max_diff(p.outputs(), &PlantParams::arm().y_start) <= 1e-11);
-    }
-
-    #[test]
-    fn noise_statistics_and_determinism() {
-        let ss = arm();
-        let v = u_rest();
-        let sigma = 0.5;
-        let noisy = PlantParams {
-            noise_std: sigma,
-            noise_seed: 42,
-            ..PlantParams::arm()
-        };
-        let mut a = Plant::new(&ss, &noisy, &[0.0, 0.0]).unwrap();
-        let mut b = Plant::new(&ss, &noisy, &[0.0, 0.0]).unwrap();
-        let mut clean = Plant::new(&ss, &PlantParams::arm(), &[0.0, 0.0]).unwrap();
-        let other_seed = PlantParams {
-            noise_seed: 43,
-            ..noisy.clone()
-        };
-        let mut c = Plant::new(&ss, &other_seed, &[0.0, 0.0]).unwrap();
-        let u = |k: usize| vec![v[0] + ((k / 40) % 3) as f64, v[1]];
-        let mut e = Vec::new();
-        let mut same_as_other = 0;
-        for k in 0..5000 {
-            for i in 0..2 {
-                e.push(a.outputs()[i] - clean.outputs()[i]);
-            }
-            assert_eq!(a.outputs(), b.outputs());
-            same_as_other += usize::from(a.outputs() == c.outputs());
-            for p in [&mut a, &mut b, &mut clean, &mut c] {
-                p.step(0.05, &u(k), &[0.0, 0.0]).unwrap();
-            }
-        }
-        assert_eq!(same_as_other, 0);
-        let n = e.len() as f64;
-        let mean = e.iter().sum::<f64>() / n;
-        let var = e.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-        let lag1 = e
-            .windows(2)
-            .map(|w| (w[0] - mean) * (w[1] - mean))
-            .sum::<f64>()
-            / (n * var);
-        eprintln!(
-            "noise: n = {n}, mean {mean:.4e}, std {:.5}, lag-1 corr {lag1:.4e}",
-            var.sqrt()
-        );
-        // 4-sigma CLT bounds: mean ~ σ/√n, sample std ~ σ/√(2n), correlation ~ 1/√n.
-        assert!(mean.abs() <= 4.0 * sigma / n.sqrt());
-        assert!((var.sqrt() - sigma).abs() <= 4.0 * sigma / (2.0 * n).sqrt());
-        assert!(lag1.abs() <= 4.0 / n.sqrt());
-    }
-
-    #[test]
-    fn zero_noise_is_exactly_c_x() {
-        let ss = arm();
-        let mut p = Plant::new(&ss, &PlantParams::arm(), &[0.0, 0.0]).unwrap();
-        let v = u_rest();
-        p.step(0.05, &[v[0] + 1.0, v[1]], &[0.0, 0.0]).unwrap();
-        let mut y = [0.0; 2];
-        for (info, c) in p.blocks.iter().zip(&p.c) {
-            y[info.output] += c.dot(&p.x.rows(info.offset, info.n));
-        }
-        assert_eq!(p.outputs(), y);
-    }
-
-    #[test]
-    fn state_restore_continues_bit_identically() {
-        let ss = arm();
-        let v = u_rest();
-        let prm = PlantParams {
-            noise_std: 0.1,
-            noise_seed: 7,
-            ..params([1.1, 0.9], 0.12)
-        };
-        let u = |k: usize| vec![v[0] + ((k / 7) % 5) as f64, v[1] - ((k / 3) % 2) as f64];
-        let d = |k: usize| vec![0.01 * (k % 4) as f64, 0.0];
-        let h = |k: usize| if k.is_multiple_of(5) { 0.03 } else { 0.05 };
-        let mut a = Plant::new(&ss, &prm, &[0.0, 0.0]).unwrap();
-        for k in 0..53 {
-            a.step(h(k), &u(k), &d(k)).unwrap();
-        }
-        let snap = a.state();
-        let cont = |p: &mut Plant| -> Vec<u64> {
-            let mut bits = Vec::new();
-            for k in 53..200 {
-                p.step(h(k), &u(k), &d(k)).unwrap();
-                bits.extend(p.outputs().iter().map(|y| y.to_bits()));
-                bits.extend(p.x.iter().map(|x| x.to_bits()));
-            }
-            bits
-        };
-        let first = cont(&mut a);
-        a.restore(&snap).unwrap();
-        assert_eq!(cont(&mut a), first);
-        let mut fresh = Plant::new(&ss, &PlantParams::arm(), &[0.0, 0.0]).unwrap();
-        fresh.restore(&snap).unwrap();
-        assert_eq!(fresh.outputs(), snap.y.as_slice());
-        assert_eq!(cont(&mut fresh), first);
-        // A snapshot from another model is refused and leaves the plant unchanged.
-        let mut bad = snap.clone();
-        bad.x.pop();
-        let before = fresh.state();
-        assert!(matches!(fresh.restore(&bad), Err(PlantError::State(_))));
-        assert_eq!(fresh.state(), before);
-    }
-
-    #[test]
-    fn parameters_are_validated_with_names() {
-        let ss = arm();
-        let msg = |p: PlantParams, d0: &[f64]| Plant::new(&ss, &p, d0).unwrap_err().to_string();
-        assert_eq!(
-            msg(params([1.0, f64::NAN], 0.0), &[0.0, 0.0]),
-            "gain2 = NaN: must be finite"
-        );
-        assert_eq!(
-            msg(params([1.0, 1.0], -0.1), &[0.0, 0.0]),
-            "dead_time = -0.1: must be finite and >= 0 [s]"
-        );
-        let noisy = PlantParams {
-            noise_std: -1.0,
-            ..PlantParams::arm()
-        };
-        assert_eq!(
-            msg(noisy, &[0.0, 0.0]),
-            "noise_std = -1: must be finite and >= 0"
-        );
-        let ys = PlantParams {
-            y_start: vec![f64::INFINITY, 0.0],
-            ..PlantParams::arm()
-        };
-        assert_eq!(msg(ys, &[0.0, 0.0]), "y1_start = inf: must be finite");
-        assert_eq!(
-            msg(PlantParams::arm(), &[0.0]),
-            "d has 1 entries, the model has 2"
-        );
-        let mut p = Plant::new(&ss, &PlantParams::arm(), &[0.0, 0.0]).unwrap();
-        let before = p.state();
-        assert_eq!(
-            p.step(0.0, &[0.0, 0.0], &[0.0, 0.0])
-                .unwrap_err()
-                .to_string(),
-            "h = 0: must be finite and > 0 [s]"
-        );
-        assert_eq!(
-            p.step(0.05, &[f64::NAN, 0.0], &[0.0, 0.0])
-                .unwrap_err()
-                .to_string(),
-            "u1 = NaN: must be finite"
-        );
-        assert_eq!(p.state(), before);
-    }
-
-    #[test]
-    fn generator_matches_reference_xoshiro() {
-        // Reference values of xoshiro256++ for the state [1, 2, 3, 4].
-        let mut r = NormalRng {
-            s: [1, 2, 3, 4],
-            spare: None,
-        };
-        let got: Vec<u64> = (0..3).map(|_| r.next_u64()).collect();
-        assert_eq!(got, [41943041, 58720359, 3588806011781223]);
-    }
-}
+use noise::NormalRng;

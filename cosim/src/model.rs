@@ -224,7 +224,7 @@ mod tests {
         assert_eq!(m.model_identifier, "ArmPlant");
         assert!(m.can_handle_variable_step);
         assert_eq!(m.default_step, Some(0.05));
-        assert_eq!(m.variables.len(), 13);
+        assert_eq!(m.variables.len(), 16);
         let y1 = m.var("y1").unwrap();
         assert_eq!(
             (y1.vr, y1.causality, y1.ty),

@@ -503,7 +503,7 @@ fn default_system_file_parses_against_the_plant() {
     // The embedded default needs PrcController.fmu; here its only problem must be that
     // the controller FMU is missing (everything about the plant checks out).
     let c = Case::new();
-    let m = c.err(include_str!("../../systems/arm_prc.toml"));
+    let m = c.err(&include_str!("../../systems/arm_prc.toml").replace("../target/fmu/", ""));
     assert!(m.contains("has 1 problem:"), "{m}");
     assert!(m.contains("PrcController.fmu not found"), "{m}");
 }

@@ -224,7 +224,12 @@ fn bouncing_ball_structure() {
 fn arm_plant_file() {
     let md = ModelDescription::from_file(&repo_file("ArmPlant.xml")).expect("valid");
     assert_eq!(md.model_name, "ArmPlant");
-    assert_eq!(md.model_variables.len(), 13);
+    // Counted independently of the reader: the elements in the text.
+    let text = std::fs::read_to_string(repo_file("ArmPlant.xml")).unwrap();
+    assert_eq!(
+        md.model_variables.len(),
+        text.matches("<ScalarVariable").count()
+    );
     assert_eq!(md.variables_with(Causality::Input).count(), 4);
     assert_eq!(md.model_structure.outputs.len(), 2);
     for u in &md.model_structure.outputs {
@@ -256,7 +261,11 @@ fn prc_controller_file() {
             .map(|c| c.model_identifier.as_str()),
         Some("PrcController")
     );
-    assert_eq!(md.model_variables.len(), 40);
+    let text = std::fs::read_to_string(repo_file("PrcController.xml")).unwrap();
+    assert_eq!(
+        md.model_variables.len(),
+        text.matches("<ScalarVariable").count()
+    );
     assert_eq!(md.model_structure.outputs.len(), 7);
     assert!(
         md.model_structure

@@ -287,7 +287,6 @@ fn start_required_and_forbidden() {
         refused(&xml, "Real", Some("start"), "needs a start value");
     }
     for attrs in [
-        "causality=\"output\"",
         "causality=\"local\" initial=\"calculated\"",
         "causality=\"independent\"",
         "causality=\"calculatedParameter\" variability=\"fixed\"",
@@ -298,15 +297,15 @@ fn start_required_and_forbidden() {
         } else {
             xml
         };
-        refused(
-            &xml,
-            if attrs.contains("independent") {
-                "Real"
-            } else {
-                "Integer"
-            },
-            Some("start"),
-            "must not have a start value",
+        // Forbidden by the standard but common in exported FMUs: accepted with a
+        // warning naming the variable; the value is ignored.
+        let md = accepted(&xml);
+        assert!(
+            md.warnings
+                .iter()
+                .any(|w| w.contains("has a start value") && w.contains("ignored")),
+            "{attrs}: {:?}",
+            md.warnings
         );
     }
     accepted(&with_var(

@@ -1,6 +1,6 @@
 //! `fmuResourceLocation` (an URI, FMI 2.0 §2.1.6) to a local directory.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The directory named by `fmuResourceLocation`.
 ///
@@ -45,6 +45,35 @@ pub fn resource_dir(location: &str) -> Result<PathBuf, String> {
     Ok(path)
 }
 
+/// The file `name` inside the resources directory `dir`, for a file an FMU reads on the
+/// user's say-so (a parameter such as a model file name). `name` must be a plain file
+/// name: no path separators, no `..`, not absolute, no NUL, not empty; and after
+/// resolving symbolic links the file must still lie inside `dir`. The error never quotes
+/// anything but `name` itself.
+pub fn resource_file(dir: &Path, name: &str) -> Result<PathBuf, String> {
+    if name.is_empty() {
+        return Err("an empty file name".into());
+    }
+    if name.contains(['/', '\\', '\0']) || name == ".." || name == "." || name.contains(':') {
+        return Err(format!(
+            "'{name}' is not a plain file name in the FMU's resources/ (no folders, no '..', no drive or absolute paths)"
+        ));
+    }
+    let root = dir
+        .canonicalize()
+        .map_err(|e| format!("the resources folder cannot be resolved: {e}"))?;
+    let path = root.join(name);
+    let real = path
+        .canonicalize()
+        .map_err(|e| format!("'{name}' is not in the FMU's resources/: {e}"))?;
+    if !real.starts_with(&root) {
+        return Err(format!(
+            "'{name}' leads out of the FMU's resources/ (a symbolic link); refused"
+        ));
+    }
+    Ok(real)
+}
+
 fn strip_prefix_ignore_case<'a>(s: &'a str, prefix: &str) -> Option<&'a str> {
     if s.len() >= prefix.len()
         && s.as_bytes()[..prefix.len()].eq_ignore_ascii_case(prefix.as_bytes())
@@ -76,6 +105,38 @@ fn percent_decode(s: &str) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn resource_files_stay_inside() {
+        let d = std::env::temp_dir().join(format!("fmi2-slave-res-{}", std::process::id()));
+        let res = d.join("resources");
+        std::fs::create_dir_all(&res).unwrap();
+        std::fs::write(res.join("model.toml"), "x").unwrap();
+        std::fs::write(d.join("secret.toml"), "root:x:0:0").unwrap();
+        assert_eq!(
+            resource_file(&res, "model.toml").unwrap(),
+            res.join("model.toml").canonicalize().unwrap()
+        );
+        for bad in [
+            "../secret.toml",
+            "/etc/passwd",
+            "a/b.toml",
+            "..",
+            "",
+            "C:x",
+            "a\\b",
+        ] {
+            let e = resource_file(&res, bad).unwrap_err();
+            assert!(!e.contains("root:x"), "{e}");
+        }
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink(d.join("secret.toml"), res.join("link.toml")).unwrap();
+            let e = resource_file(&res, "link.toml").unwrap_err();
+            assert!(e.contains("leads out"), "{e}");
+        }
+        std::fs::remove_dir_all(&d).unwrap();
+    }
 
     #[test]
     fn accepts_the_usual_forms() {

@@ -441,9 +441,12 @@ impl PrcController {
     fn load_model(&self, file: &str) -> Result<TfModel, String> {
         match &*self.resources {
             Resources::Dir(dir) => {
-                let path = dir.join(file);
-                TfModel::from_file(&path)
-                    .map_err(|e| format!("model_file = '{file}' in {}: {e}", dir.display()))
+                // A plain name inside resources/: the user's string never reaches the
+                // file system as a path of its own (no '..', no absolute path, no link
+                // leading out).
+                let path = fmi2_slave::resource::resource_file(dir, file)
+                    .map_err(|e| format!("model_file: {e}"))?;
+                TfModel::from_file(&path).map_err(|e| format!("model_file = '{file}': {e}"))
             }
             Resources::None if file == DEFAULT_MODEL_FILE => Ok(TfModel::arm()),
             Resources::None => Err(format!(

@@ -355,12 +355,27 @@ fn check_names(key: &str, names: &[String]) -> Result<(), ModelError> {
     Ok(())
 }
 
+/// A TOML syntax error as "line L, column C: what", without the offending line: toml's own
+/// text quotes the source, and a file that is not a model (say, a password file a user
+/// pointed at by mistake) must not be echoed through the FMU's logger.
+fn syntax_message(text: &str, e: &toml::de::Error) -> String {
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!("line {line}, column {col}: {}", e.message().trim_end())
+        }
+        None => e.message().trim_end().to_string(),
+    }
+}
+
 impl TfModel {
     /// Parses and checks a model in the format of `models/arm.toml`.
     pub fn from_toml_str(text: &str) -> Result<TfModel, ModelError> {
         let doc: Table = text
             .parse()
-            .map_err(|e: toml::de::Error| ModelError::Syntax(e.to_string().trim_end().into()))?;
+            .map_err(|e: toml::de::Error| ModelError::Syntax(syntax_message(text, &e)))?;
 
         let name = match doc.get("name") {
             None => String::new(),

@@ -189,9 +189,13 @@ fn read_variable(
         ));
     }
     if forbidden && kind.has_start() {
-        return Err(te.attr_err(
-            "start",
-            format!("variable {name:?} ({}) must not have a start value", why()),
+        // The standard forbids it, but exporters write start values on computed locals
+        // and outputs all the time; the value is meaningless, not dangerous: an importer
+        // ignores it and says so rather than refusing the FMU.
+        warnings.push(format!(
+            "line {}: variable {name:?} ({}) has a start value, which FMI 2.0 does not allow; it is ignored",
+            sv.line(),
+            why()
         ));
     }
 

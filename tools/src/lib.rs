@@ -5,7 +5,10 @@
 //! - [`demo`]: the default system (ArmPlant + PrcController, Table 1, three periods);
 //! - [`analyze`]: the design analysis of `prc::analysis` (`prc-fmu analyze`);
 //! - [`study`]: the report's experiments (`prc-fmu study`); [`figures`]: their charts;
-//! - [`cli`]: the options of `analyze` and `study`.
+//! - [`cli`]: the options of `analyze` and `study`;
+//! - [`sweep`]: parameter sweeps and Monte-Carlo studies (`prc-fmu sweep`).
+
+#![forbid(unsafe_code)]
 
 pub mod analyze;
 pub mod cli;
@@ -13,3 +16,4 @@ pub mod demo;
 pub mod figures;
 pub mod package;
 pub mod study;
+pub mod sweep;

@@ -50,6 +50,8 @@ enum Command {
     Analyze(prc_fmu::cli::AnalyzeArgs),
     /// Regenerate the study: paper reproduction, robust mode, harmonics, Laguerre.
     Study(prc_fmu::cli::StudyArgs),
+    /// Parameter sweep / Monte-Carlo study of a system on all cores (docs/sweeps.md).
+    Sweep(prc_fmu::sweep::SweepArgs),
 }
 
 fn default_system(root: &Path) -> DefaultSystem<'static> {
@@ -73,6 +75,7 @@ fn main() -> ExitCode {
         }),
         Some(Command::Analyze(a)) => prc_fmu::cli::analyze(&root, a),
         Some(Command::Study(a)) => prc_fmu::cli::study(&root, a),
+        Some(Command::Sweep(a)) => prc_fmu::sweep::command(a),
         Some(Command::Run(r)) => {
             let d = default_system(&root);
             // `run` without a file is the demo; its output name is results/demo.

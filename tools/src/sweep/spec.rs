@@ -226,6 +226,26 @@ fn render(file: &str, text: &str, p: &Problem) -> String {
     }
 }
 
+/// x > 0 (false for NaN).
+fn positive(x: f64) -> bool {
+    x > 0.0
+}
+
+/// The names of the variables of `info` that can be given a value before initialization,
+/// parameters first (for messages).
+fn settable(info: &ModelInfo) -> String {
+    let (mut params, mut inputs) = (Vec::new(), Vec::new());
+    for v in info.variables.iter().filter(|v| v.settable()) {
+        if v.causality == cosim::model::Causality::Parameter {
+            params.push(v.name.as_str());
+        } else {
+            inputs.push(v.name.as_str());
+        }
+    }
+    params.extend(inputs);
+    params.join(", ")
+}
+
 fn loc<T>(s: &Spanned<T>) -> Loc {
     Loc::File(s.span())
 }
@@ -270,7 +290,7 @@ impl V {
                 loc(key),
                 format!(
                     "{cname} has no variable \"{var}\" (settable: {})",
-                    c.info.settable_names()
+                    settable(&c.info)
                 ),
             );
             return None;
@@ -282,7 +302,7 @@ impl V {
                 format!(
                     "{text} is a {} variable that cannot be given a value (settable: {})",
                     v.causality,
-                    c.info.settable_names()
+                    settable(&c.info)
                 ),
             );
             return None;
@@ -388,7 +408,7 @@ impl V {
                         return None;
                     }
                     let s = self.number(t, "step", &at).unwrap_or(1.0);
-                    if !(s > 0.0) || b < a {
+                    if !positive(s) || b < a {
                         self.err(at, "a range needs step > 0 and from <= to");
                         return None;
                     }
@@ -520,13 +540,13 @@ pub fn parse(path: &Path, text: &str) -> Result<Sweep, SystemError> {
         .unwrap_or(Path::new("."));
     let system_file = dir.join(raw.system.get_ref());
     if let Some(s) = &raw.stop
-        && !(*s.get_ref() > 0.0)
+        && !positive(*s.get_ref())
     {
         v.err(loc(s), "stop must be a positive number of seconds");
     }
     let timeout_s = raw.timeout_s.as_ref().map(|t| *t.get_ref());
     if let Some(t) = &raw.timeout_s
-        && !(*t.get_ref() > 0.0)
+        && !positive(*t.get_ref())
     {
         v.err(loc(t), "timeout_s must be positive");
     }

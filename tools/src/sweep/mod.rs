@@ -36,7 +36,8 @@ pub struct SweepArgs {
     /// Output folder of sweep.csv, sweep_periods.csv, sweep.png [default: results/<file stem>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Print the runs (JSON: count, parameters, files to ship, each run's values) and exit.
+    /// Print the runs (JSON: count, parameters, table header, files to ship, each run's
+    /// values and their table cells) and exit.
     #[arg(long)]
     pub list_runs: bool,
     /// Run only these runs, e.g. `3,4,10-20` (the table holds them, in run order).
@@ -103,9 +104,13 @@ pub fn list_runs(sweep: &Sweep) -> serde_json::Value {
     let params: Vec<String> = sweep.params().iter().map(|p| p.name.clone()).collect();
     let runs: Vec<serde_json::Value> = (0..sweep.n_runs())
         .map(|r| {
-            let vals: Vec<serde_json::Value> =
-                sweep.run_values(r).iter().map(expand::json).collect();
-            serde_json::json!({ "run": r, "values": vals })
+            let vals = sweep.run_values(r);
+            let json: Vec<serde_json::Value> = vals.iter().map(expand::json).collect();
+            let cells: Vec<String> = vals
+                .iter()
+                .map(|v| table::text_cell(&expand::cell(v)))
+                .collect();
+            serde_json::json!({ "run": r, "values": json, "cells": cells })
         })
         .collect();
     serde_json::json!({
@@ -115,6 +120,7 @@ pub fn list_runs(sweep: &Sweep) -> serde_json::Value {
         "draws": sweep.draws(),
         "parameters": params,
         "outputs": metrics::tracking_outputs(&sweep.base),
+        "header": table::header(sweep),
         "files": files(sweep).iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "runs": runs,
     })

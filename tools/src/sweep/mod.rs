@@ -2,7 +2,7 @@
 //! cores, and the pieces a distributed engine needs (`python/prc_sweep`, docs/sweeps.md):
 //!
 //! - [`spec`]: the sweep file (TOML), validated against the base system with located
-//!   messages; [`spec::load_base_system`] is the one place that reads the base system;
+//!   messages (`validate`); [`spec::load_base_system`] is the one place that reads the base system;
 //! - [`expand`]: grid × Monte Carlo, run `r` computed from its index alone (counter-based
 //!   draws), `--list-runs`, `--only-runs`;
 //! - [`run`]: the runs on local threads, each with its own FMU instances;
@@ -15,6 +15,7 @@ pub mod plot;
 pub mod run;
 pub mod spec;
 pub mod table;
+mod validate;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -13,7 +13,7 @@ use crate::master::{self, RunOptions};
 use crate::model::ModelInfo;
 use crate::signal::Interpolation;
 use crate::system::{self, Overrides, SingleFmu, Source, System};
-use crate::{output, plot, report};
+use crate::{output, plot, report, ssp};
 
 /// What the PNG shows.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -39,9 +39,14 @@ pub enum InterpolationArg {
 /// Options of `run`.
 #[derive(Args, Debug, Default)]
 pub struct RunArgs {
-    /// A system file (TOML; FMU and signal paths relative to its folder), or one FMU
-    /// (.fmu or an unpacked folder) to run without a system file.
+    /// A system file (TOML; FMU and signal paths relative to its folder), an SSP system
+    /// (.ssp, or .ssd in an unpacked folder), or one FMU (.fmu or an unpacked folder) to
+    /// run without a system file.
     pub file: Option<PathBuf>,
+    /// The parameter set of an SSP to use instead of the top-level system's bindings:
+    /// the `name` of an .ssv in the package's resources/ (or its file stem).
+    #[arg(long, value_name = "NAME")]
+    pub parameter_set: Option<String>,
     /// Start time [s] (one FMU only; default: its DefaultExperiment, else 0).
     #[arg(long, value_name = "T0")]
     pub start_time: Option<f64>,
@@ -103,7 +108,38 @@ fn is_fmu(p: &Path) -> bool {
 pub fn run(args: RunArgs, verbose: u8, default: Option<DefaultSystem<'_>>) -> Result<ExitCode> {
     let t0 = Instant::now();
     let loader = |p: &Path| ModelInfo::from_fmu(p);
+    if args.parameter_set.is_some() && !args.file.as_deref().is_some_and(ssp::is_ssp) {
+        eprintln!("error: --parameter-set is for an SSP system (.ssp or .ssd)");
+        return Ok(ExitCode::from(2));
+    }
+    // An SSP's extracted folder lives until the run is over.
+    let mut _ssp_folder = None;
     let (sys, out, single) = match &args.file {
+        Some(f) if ssp::is_ssp(f) => {
+            if let Some(code) = refuse_single_fmu_options(&args) {
+                return Ok(code);
+            }
+            let overrides = Overrides {
+                stop: args.stop_time,
+                step: args.step,
+                set: args.set.clone(),
+            };
+            match ssp::load(f, args.parameter_set.as_deref(), &overrides, &loader) {
+                Ok(s) => {
+                    let out = args
+                        .out
+                        .clone()
+                        .unwrap_or_else(|| PathBuf::from("results").join(&s.system.name));
+                    let (system, folder) = s.into_parts();
+                    _ssp_folder = Some(folder);
+                    (system, out, false)
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return Ok(ExitCode::from(2));
+                }
+            }
+        }
         Some(f) if is_fmu(f) => {
             let req = SingleFmu {
                 fmu: f.clone(),
@@ -133,19 +169,8 @@ pub fn run(args: RunArgs, verbose: u8, default: Option<DefaultSystem<'_>>) -> Re
             }
         }
         file => {
-            for (given, opt) in [
-                (args.input_file.is_some(), "--input-file"),
-                (args.start_time.is_some(), "--start-time"),
-                (!args.start_value.is_empty(), "--start-value"),
-                (!args.preload.is_empty(), "--preload"),
-                (args.output_file.is_some(), "--output-file"),
-            ] {
-                if given {
-                    eprintln!(
-                        "error: {opt} is for a run of one FMU; a system file sets this in the file"
-                    );
-                    return Ok(ExitCode::from(2));
-                }
+            if let Some(code) = refuse_single_fmu_options(&args) {
+                return Ok(code);
             }
             let (text, name, base_dir, default_out) = match (file, &default) {
                 (Some(f), _) => (
@@ -196,6 +221,23 @@ pub fn run(args: RunArgs, verbose: u8, default: Option<DefaultSystem<'_>>) -> Re
         }
     };
     run_system(&sys, &args, &out, single, verbose, t0)
+}
+
+/// The options of a run of one FMU, refused for a system (exit status 2).
+fn refuse_single_fmu_options(args: &RunArgs) -> Option<ExitCode> {
+    for (given, opt) in [
+        (args.input_file.is_some(), "--input-file"),
+        (args.start_time.is_some(), "--start-time"),
+        (!args.start_value.is_empty(), "--start-value"),
+        (!args.preload.is_empty(), "--preload"),
+        (args.output_file.is_some(), "--output-file"),
+    ] {
+        if given {
+            eprintln!("error: {opt} is for a run of one FMU; a system file sets this in the file");
+            return Some(ExitCode::from(2));
+        }
+    }
+    None
 }
 
 fn run_system(

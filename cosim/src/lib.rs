@@ -3,6 +3,7 @@
 //!
 //! - [`system`]: the TOML system description, validated against the FMUs' model
 //!   descriptions with located messages, and the run of one FMU without a file;
+//! - [`ssp`]: SSP packages (`.ssp`, `.ssd`) read into the same validated system;
 //! - [`schedule`]: the exchange order (direct feedthrough, algebraic loops);
 //! - [`master`]: the run through the FMI API; [`recording`]: what it records;
 //! - [`signal`]: CSV input signals; [`output`]: CSV results; [`plot`]: the PNG;
@@ -21,4 +22,5 @@ pub mod recording;
 pub mod report;
 pub mod schedule;
 pub mod signal;
+pub mod ssp;
 pub mod system;

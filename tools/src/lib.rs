@@ -1,7 +1,8 @@
 //! The tooling of prc-fmu, the one place that knows this project's FMUs, systems and
 //! studies (the master, `cosim`, runs any FMU and knows none of them):
 //!
-//! - [`package`]: build the FMU crates and write `target/fmu/*.fmu`;
+//! - [`package`]: build the FMU crates and write `target/fmu/*.fmu`; [`ssp`]: the closed
+//!   loop as `target/fmu/ArmPrc.ssp`;
 //! - [`demo`]: the default system (ArmPlant + PrcController, Table 1, three periods);
 //! - [`analyze`]: the design analysis of `prc::analysis` (`prc-fmu analyze`);
 //! - [`study`]: the report's experiments (`prc-fmu study`); [`figures`]: their charts;
@@ -12,4 +13,5 @@ pub mod cli;
 pub mod demo;
 pub mod figures;
 pub mod package;
+pub mod ssp;
 pub mod study;

@@ -2,7 +2,8 @@
 //!
 //! The non-binary files come from each FMU crate's own `*-fmu-files` binary, so the
 //! modelDescription.xml is generated from the very variable table compiled into the
-//! shared library. Archives are deterministic (sorted entries, fixed timestamps).
+//! shared library. Archives are deterministic (sorted entries, fixed timestamps). The SSP
+//! of the closed loop is written after the FMUs (`crate::ssp`).
 
 use std::fs;
 use std::io::Write;
@@ -64,9 +65,13 @@ pub fn target_dir(root: &Path) -> PathBuf {
         .unwrap_or_else(|| root.join("target"))
 }
 
-/// Build the FMU crates (release) and package every FMU into `out_dir`.
+/// Build the FMU crates (release), package every FMU into `out_dir`, then the closed
+/// loop as `out_dir/ArmPrc.ssp` ([`crate::ssp`]).
 pub fn package_all(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
-    package(FMUS, root, out_dir)
+    let mut files = package(FMUS, root, out_dir)?;
+    files.push(crate::ssp::write_ssp(root, out_dir)?);
+    fs::remove_dir_all(out_dir.join(".stage")).ok();
+    Ok(files)
 }
 
 /// Build the given FMU crates (release) and package them into `out_dir`.
@@ -138,7 +143,7 @@ pub fn zip_dir(dir: &Path, archive: &Path) -> Result<()> {
     let mut files = Vec::new();
     collect(dir, dir, &mut files)?;
     files.sort();
-    let tmp = archive.with_extension("fmu.part");
+    let tmp = archive.with_extension("part");
     let file =
         fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
     let mut zip = zip::ZipWriter::new(file);

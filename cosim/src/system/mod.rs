@@ -304,19 +304,28 @@ pub fn load(
     overrides: &Overrides,
     load: &dyn Fn(&Path) -> anyhow::Result<ModelInfo>,
 ) -> Result<System, SystemError> {
-    let fail = |problems: Vec<Problem>| SystemError {
+    validate_source(src, overrides, load).map_err(|problems| SystemError {
         file: src.name.clone(),
         problems: problems
             .iter()
             .map(|p| errors::render(&src.name, src.text, p))
             .collect(),
-    };
+    })
+}
+
+/// [`load`] with the problems located in `src.text`, not yet rendered (the SSP reader
+/// maps them back to the SSD's lines).
+pub(crate) fn validate_source(
+    src: &Source<'_>,
+    overrides: &Overrides,
+    load: &dyn Fn(&Path) -> anyhow::Result<ModelInfo>,
+) -> Result<System, Vec<Problem>> {
     let raw: raw::RawSystem = toml::from_str(src.text).map_err(|e| {
         let loc = e.span().map_or(Loc::Whole, Loc::File);
-        fail(vec![Problem {
+        vec![Problem {
             loc,
             message: e.message().trim().to_owned(),
-        }])
+        }]
     })?;
     let mut v = validate::Validator::default();
     let sys = v.system(src, raw, overrides, load);
@@ -325,6 +334,6 @@ pub fn load(
     {
         Ok(sys)
     } else {
-        Err(fail(v.problems))
+        Err(v.problems)
     }
 }

@@ -29,6 +29,8 @@ impl fmt::Display for Origin {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.line == 0 {
             write!(f, "{}", self.file)
+        } else if self.element.is_empty() {
+            write!(f, "{}:{}", self.file, self.line)
         } else {
             write!(f, "{}:{}: <{}>", self.file, self.line, self.element)
         }

@@ -30,7 +30,7 @@ pub fn write_fmu_files<M: Model>(dir: &Path) -> std::io::Result<()> {
 }
 
 /// Check the generated files that are kept in the repository against the variable table:
-/// `modelDescription/<modelIdentifier>.xml` and the variable table in `README.md`, both
+/// `modelDescription/<modelIdentifier>.xml` and the variable table in `docs/fmus.md`, both
 /// under `workspace_root`. With `PRC_FMU_BLESS` set in the environment they are rewritten
 /// instead. Each FMU crate runs this in a unit test.
 pub fn check_committed_files<M: Model>(workspace_root: &Path) -> Result<(), String> {
@@ -50,5 +50,5 @@ pub fn check_committed_files<M: Model>(workspace_root: &Path) -> Result<(), Stri
             path.display()
         ));
     }
-    crate::markdown::check_readme(info, &workspace_root.join("README.md"), bless)
+    crate::markdown::check_readme(info, &workspace_root.join("docs").join("fmus.md"), bless)
 }

@@ -1,5 +1,5 @@
-//! The variable table as Markdown, for the README: generated from the same
-//! [`ModelInfo`] as the XML, and checked against the README by each FMU's tests.
+//! The variable table as Markdown, for docs/fmus.md: generated from the same
+//! [`ModelInfo`] as the XML, and checked against docs/fmus.md by each FMU's tests.
 
 use std::fmt::Write;
 

@@ -121,7 +121,7 @@ def cosimulate(components, connections, step, stop, record, start=0.0, logger=No
     return out
 
 
-# The arm + controller loop of SPEC.md: plant outputs to the controller, its moves back.
+# The arm + controller loop of docs/interface.md: plant outputs to the controller, its moves back.
 LOOP = [("ArmPlant.y1", "PrcController.y1"), ("ArmPlant.y2", "PrcController.y2"),
         ("PrcController.u1", "ArmPlant.u1"), ("PrcController.u2", "ArmPlant.u2")]
 DEMO_RECORD = ["ArmPlant.y1", "ArmPlant.y2", "PrcController.u1", "PrcController.u2",

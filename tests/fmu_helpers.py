@@ -2,7 +2,7 @@
 import numpy as np
 from fmpy.fmi2 import FMU2Slave
 
-# SPEC.md section 2 / paper eq. 23, typed in here independently of models/arm.toml.
+# docs/interface.md §2 / paper eq. 23, typed in here independently of models/arm.toml.
 ARM = {
     (0, 0): ([0.16, 14.51, 578.2, 1.392e4, 2.26e5, 2.58e6, 2.09e7, 1.17e8, 4.21e8, 7.6e8],
              [5.25e-5, 0.01463, 0.91, 31.2, 714.1, 1.19e4, 1.45e5, 1.4e6, 1.01e7, 5.7e7, 2.3e8, 5.9e8, 7.6e8]),

@@ -40,7 +40,7 @@ def test_table1_loop_is_bounded_periodic_and_tracks(table1):
         assert np.max(np.abs(x[-N:] - x[-2 * N:-N])) < 1e-6, name
     for j in (1, 2):
         assert rms_last_period(table1, j) < 1.0
-    # SPEC §7 quotes about 0.18 / 0.29 deg for Table 1
+    # docs/interface.md §7 quotes about 0.18 / 0.29 deg for Table 1
     assert abs(rms_last_period(table1, 1) - 0.18) < 0.01
     assert abs(rms_last_period(table1, 2) - 0.29) < 0.01
 

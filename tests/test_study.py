@@ -32,7 +32,7 @@ def test_robust_configuration_tracks_to_0_01_deg_in_the_20th_period(plant_fmu, c
     res = arm_loop(plant_fmu, controller_fmu, periods=20, controller_params=ROBUST)
     for j in (1, 2):
         assert period_rms(res, j, 20) <= 0.01, (j, period_rms(res, j, 20))
-    # SPEC §7 figures: about 0.005 / 0.008 deg
+    # docs/interface.md §7 figures: about 0.005 / 0.008 deg
     assert abs(period_rms(res, 1, 20) - 0.005) < 0.001
     assert abs(period_rms(res, 2, 20) - 0.0078) < 0.001
 

@@ -1,4 +1,4 @@
-//! PrcController `fmi2DoStep` through the exported C functions of the rlib (issue 6), in
+//! PrcController `fmi2DoStep` through the exported C functions of the rlib (the performance target), in
 //! a closed loop with the arm plant's math (`prc::plant::Plant`, exact ZOH, untimed), and
 //! the value exchange of a master; then one whole Jacobi co-simulation step of both FMUs
 //! (outputs of both, inputs of both, `fmi2DoStep` of both) with the plant FMU loaded
@@ -219,7 +219,7 @@ fn cosim_step(c: &mut Criterion) {
     g.finish();
 }
 
-/// ArmPlant's value references (SPEC §5 table order; its rlib cannot be linked here, both
+/// ArmPlant's value references (docs/interface.md §5 table order; its rlib cannot be linked here, both
 /// FMU crates export the same C symbols).
 mod armplant_vr {
     pub const U1: u32 = 0;

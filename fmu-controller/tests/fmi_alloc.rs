@@ -1,5 +1,5 @@
 //! Heap allocations per `fmi2DoStep` of PrcController through the exported C functions of
-//! the rlib, counted with a global allocator (issue 6), in a closed loop with the arm
+//! the rlib, counted with a global allocator (the performance target), in a closed loop with the arm
 //! plant's math: none on the unconstrained path (Table 1 and the robust mode), and on the
 //! constrained path only inside Clarabel's solve, at most [`QP_ALLOCS`] allocations /
 //! [`QP_BYTES`] bytes per step that solves a QP (the measured figures are printed, see

@@ -1,4 +1,4 @@
-//! `fmi2DoStep` of ArmPlant through the exported C function of the rlib (issue 6 target:
+//! `fmi2DoStep` of ArmPlant through the exported C function of the rlib (target:
 //! ≤ 1 µs at h = 0.05), beside `prc::plant::Plant::step` (the math alone, for the FMI
 //! layer's share), and the per-step value exchange of a master: `fmi2SetReal` of the two
 //! inputs, `fmi2GetReal` of the two outputs.

@@ -1,5 +1,5 @@
 //! ArmPlant: the identified two-joint robot arm of the paper (eq. 23) as an FMI 2.0
-//! co-simulation FMU (SPEC §4, §5). The physics is `prc::plant::Plant`; this crate holds
+//! co-simulation FMU (docs/interface.md §4, §5). The physics is `prc::plant::Plant`; this crate holds
 //! only the variable table and the glue between FMI values and the plant.
 
 use std::sync::Arc;
@@ -115,7 +115,7 @@ static INFO: ModelInfo = ModelInfo {
     resources: &[],
 };
 
-/// The arm model of SPEC §2 in the ccf16 realization, built once per instance.
+/// The arm model of docs/interface.md §2 in the ccf16 realization, built once per instance.
 fn arm_model() -> Result<BlockStateSpace, String> {
     ccf16(&TfModel::arm()).map_err(|e| format!("built-in arm model: {e}"))
 }

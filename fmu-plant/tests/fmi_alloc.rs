@@ -1,6 +1,6 @@
 //! Zero heap allocations per `fmi2DoStep` (and per `fmi2SetReal` / `fmi2GetReal` of a
 //! master's step) of ArmPlant, through the exported C functions of the rlib, counted with
-//! a global allocator (issue 6). The math-level check is `prc/tests/plant_alloc.rs`.
+//! a global allocator (the allocation target). The math-level check is `prc/tests/plant_alloc.rs`.
 
 use armplant::{ArmPlant, vr};
 use fmi2_slave::Model;

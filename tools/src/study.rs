@@ -40,7 +40,7 @@ use cosim::system::{self, Overrides, Source, System};
 pub enum Part {
     /// Figures 2–4 of the paper, the noise trade-off.
     Paper,
-    /// The robust mode of SPEC §7 against its requirements.
+    /// The robust mode of docs/interface.md §7 against its requirements.
     Robust,
     /// The modal internal model for K = 2 … 40, the companion form's breakdown.
     Harmonics,
@@ -256,7 +256,7 @@ fn table1(rob: f64, gain: f64) -> Setup {
     s
 }
 
-/// The recommended robust configuration of SPEC §7.
+/// The recommended robust configuration of docs/interface.md §7.
 pub fn robust_config() -> ControllerConfig {
     ControllerConfig {
         form: InternalModelForm::Modal,
@@ -774,7 +774,7 @@ impl Study {
         let m = a.margins.clone().map_err(|e| anyhow!("{e}"))?;
         let rms20 = [run.rms(0, 20), run.rms(1, 20)];
         let mut t = Table::new(&[
-            "requirement (issue 7, SPEC §7)",
+            "requirement (docs/interface.md §7)",
             "required",
             "result",
             "met",

@@ -98,6 +98,7 @@ fn run_inner(
         &RunOptions {
             fmu_logging: false,
             progress: false,
+            ..RunOptions::default()
         },
     )?;
     res.load = out.timings.load;

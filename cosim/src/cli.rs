@@ -82,6 +82,10 @@ pub struct RunArgs {
     /// Turn on the FMUs' debug logging (loggingOn = true; shown with -v).
     #[arg(long)]
     pub fmu_logging: bool,
+    /// Run the FMU (with a system file: every FMU) in a worker process, so a crash of
+    /// its code is an error naming the signal, with the rows until then kept.
+    #[arg(long)]
+    pub isolate: bool,
 }
 
 /// A system to run when `run` is given no file (the project's default demo).
@@ -119,6 +123,7 @@ pub fn run(args: RunArgs, verbose: u8, default: Option<DefaultSystem<'_>>) -> Re
                     InterpolationArg::Linear => Interpolation::Linear,
                 },
                 preload: args.preload.clone(),
+                isolate: args.isolate,
             };
             match system::single_fmu(&req, &loader) {
                 Ok(s) => {
@@ -182,7 +187,12 @@ pub fn run(args: RunArgs, verbose: u8, default: Option<DefaultSystem<'_>>) -> Re
                 set: args.set.clone(),
             };
             match system::load(&src, &overrides, &loader) {
-                Ok(s) => {
+                Ok(mut s) => {
+                    if args.isolate {
+                        for c in &mut s.components {
+                            c.isolate = true;
+                        }
+                    }
                     let out = args
                         .out
                         .clone()

@@ -4,13 +4,15 @@
 //! - [`system`]: the TOML system description, validated against the FMUs' model
 //!   descriptions with located messages, and the run of one FMU without a file;
 //! - [`schedule`]: the exchange order (direct feedthrough, algebraic loops);
-//! - [`master`]: the run through the FMI API; [`recording`]: what it records;
+//! - [`master`]: the run through the FMI API ([`component`]: an FMU in this process or
+//!   isolated in a worker process); [`recording`]: what it records;
 //! - [`signal`]: CSV input signals; [`output`]: CSV results; [`plot`]: the PNG;
 //!   [`report`]: the tracking-error table; [`info`]: `cosim info`;
 //! - [`cli`]: the `run` command (also used by the project's tooling); [`logging`]: the
 //!   process logger.
 
 pub mod cli;
+pub mod component;
 pub mod info;
 pub mod logging;
 pub mod master;

@@ -23,7 +23,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use fmi2_host::{CallError, Fmu, Instance, Logger, OpenOptions, StepStatus};
+use fmi2_host::{CallError, Fmu, Logger, OpenOptions, StepStatus, isolated};
+
+use crate::component::Handle;
 
 use crate::model::VarType;
 use crate::recording::{Column, Recording};
@@ -74,7 +76,7 @@ pub struct Outcome {
 
 struct Comp {
     name: String,
-    inst: Instance,
+    inst: Handle,
     /// fmi2Error/fmi2Fatal seen: no fmi2Terminate.
     broken: bool,
     /// Left initialization mode: before that FMI 2.0 allows fmi2FreeInstance (and
@@ -177,6 +179,11 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     let mut fmus: Vec<(PathBuf, Fmu)> = Vec::new();
     let mut fmu_of = Vec::new();
     for c in &sys.components {
+        if c.isolate {
+            // Opened by its worker process.
+            fmu_of.push(None);
+            continue;
+        }
         let i = match fmus.iter().position(|(p, _)| *p == c.fmu) {
             Some(i) => i,
             None => {
@@ -192,16 +199,33 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
                 fmus.len() - 1
             }
         };
-        fmu_of.push(i);
+        fmu_of.push(Some(i));
     }
     let mut comps: Vec<Comp> = Vec::new();
     for (c, &i) in sys.components.iter().zip(&fmu_of) {
-        let inst = fmus[i]
-            .1
-            .instantiate(&c.name, false, opts.fmu_logging, instance_logger())
-            .with_context(|| {
-                format!("{}: fmi2Instantiate failed for {}", c.name, c.fmu.display())
-            })?;
+        let context = || format!("{}: fmi2Instantiate failed for {}", c.name, c.fmu.display());
+        let inst = match i {
+            Some(i) => Handle::Local(
+                fmus[i]
+                    .1
+                    .instantiate(&c.name, false, opts.fmu_logging, instance_logger())
+                    .with_context(context)?,
+            ),
+            None => Handle::Isolated(Box::new(
+                isolated::Instance::spawn(
+                    &c.fmu,
+                    &c.name,
+                    false,
+                    opts.fmu_logging,
+                    instance_logger(),
+                    &isolated::SpawnOptions {
+                        preload: c.preload.clone(),
+                        ..isolated::SpawnOptions::default()
+                    },
+                )
+                .with_context(context)?,
+            )),
+        };
         comps.push(Comp {
             name: c.name.clone(),
             inst,
@@ -758,6 +782,19 @@ impl<'s> Machine<'s> {
 
     fn describe(&mut self, f: Failure, when: &str) -> anyhow::Error {
         let comp = &mut self.comps[f.comp];
+        if let CallError::Crashed(func, death) = f.err {
+            comp.broken = true;
+            let last = comp
+                .inst
+                .logger()
+                .last_problem()
+                .map(|r| format!(" (its last message: {})", r.message))
+                .unwrap_or_default();
+            return anyhow::anyhow!(
+                "{} crashed {when}: its isolated process {death} during {func}{last}; the other components were terminated",
+                comp.name
+            );
+        }
         if !matches!(f.err, CallError::Discard(_) | CallError::Pending(_)) {
             comp.broken = true;
         }

@@ -8,6 +8,8 @@
 //! - [`library`]: the shared library of a platform and its resolved functions;
 //! - [`instance`]: a safe instance API (common and co-simulation functions, FMU state,
 //!   a per-instance logger written in C);
+//! - [`isolated`]: an instance in a worker process (`fmi2-worker`), so a crashing FMU
+//!   becomes an error of that instance instead of the end of the host;
 //! - [`raw`]: the unchecked calls conformance suites need (NULL pointers, foreign handles).
 //!
 //! Every FMU is treated as hostile: statuses are read as C `int`s, strings it returns are
@@ -17,6 +19,7 @@ pub mod archive;
 pub mod description;
 pub mod fmu;
 pub mod instance;
+pub mod isolated;
 pub mod library;
 pub mod logger;
 pub mod raw;

@@ -108,15 +108,22 @@ unsafe extern "C" fn sink(
             category: text(category),
             message,
         };
-        if let Some(f) = &inner.forward {
+        inner.keep(rec);
+    }));
+}
+
+impl Inner {
+    /// Forward `rec` and keep it (dropping the oldest beyond the capacity).
+    fn keep(&self, rec: LogRecord) {
+        if let Some(f) = &self.forward {
             f(&rec);
         }
-        let mut q = lock(&inner.records);
-        if q.len() >= inner.capacity {
+        let mut q = lock(&self.records);
+        if q.len() >= self.capacity {
             q.pop_front();
         }
         q.push_back(rec);
-    }));
+    }
 }
 
 fn lock(m: &Mutex<VecDeque<LogRecord>>) -> MutexGuard<'_, VecDeque<LogRecord>> {
@@ -177,6 +184,12 @@ impl Logger {
             stepFinished: None,
             componentEnvironment: (&*self.env as *const Env).cast_mut().cast(),
         }
+    }
+
+    /// Forward and keep a message that did not come through the C callback (e.g. one
+    /// an isolated instance's worker process relayed).
+    pub fn push(&self, rec: LogRecord) {
+        self.inner.keep(rec);
     }
 
     /// Remove and return the kept messages.

@@ -69,12 +69,13 @@ pub fn package_all(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
     package(FMUS, root, out_dir)
 }
 
-/// Build the given FMU crates (release) and package them into `out_dir`.
+/// Build the given FMU crates (release) and package them into `out_dir`. The same build
+/// makes the isolation worker `target/release/fmi2-worker` (see `fmi2_host::isolated`).
 pub fn package(list: &[FmuCrate], root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(&cargo);
     cmd.current_dir(root)
-        .args(["build", "--release", "--lib", "--bins"]);
+        .args(["build", "--release", "--lib", "--bins", "-p", "fmi2-host"]);
     for f in list {
         cmd.args(["-p", f.package]);
     }

@@ -14,6 +14,7 @@
 //! parameters = { gain1 = 1.1 }
 //!
 //! preload = []                   # libraries loaded (RTLD_GLOBAL) before the FMU
+//! isolate = false                # true: run it in a worker process (crash-safe)
 //!
 //! [[signals]]                     # a CSV file as a component whose outputs are its columns
 //! name = "drive"
@@ -70,6 +71,9 @@ pub struct Component {
     pub parameters: Vec<(usize, Value)>,
     /// Libraries to load with RTLD_GLOBAL before the FMU's binary.
     pub preload: Vec<PathBuf>,
+    /// Run the FMU in a worker process (`isolate = true`): a crash of its code is an
+    /// error of this component, the other components are terminated and the rows kept.
+    pub isolate: bool,
 }
 
 /// One CSV input signal.

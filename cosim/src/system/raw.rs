@@ -36,6 +36,9 @@ pub(super) struct RawComponent {
     /// Libraries to load with RTLD_GLOBAL before the FMU (relative to the file).
     #[serde(default)]
     pub(super) preload: Vec<Spanned<String>>,
+    /// Run the FMU in a worker process (a crash is an error of this component).
+    #[serde(default)]
+    pub(super) isolate: bool,
 }
 
 fn yes() -> bool {

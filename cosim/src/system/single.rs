@@ -28,6 +28,8 @@ pub struct SingleFmu {
     pub interpolation: Interpolation,
     /// `--preload`.
     pub preload: Vec<PathBuf>,
+    /// `--isolate`: run the FMU in a worker process.
+    pub isolate: bool,
 }
 
 /// The name of the one component (not shown in the CSV, which uses plain names).
@@ -80,6 +82,7 @@ pub fn single_fmu(
                 .collect(),
         ),
     );
+    comp.insert("isolate".into(), req.isolate.into());
     doc.insert(
         "components".into(),
         toml::Value::Array(vec![toml::Value::Table(comp)]),

@@ -229,6 +229,7 @@ impl Validator {
                 info: info.unwrap_or_else(super::lookup::empty_info),
                 parameters: Vec::new(),
                 preload,
+                isolate: c.isolate,
             });
         }
         (components, extra)

@@ -46,6 +46,9 @@ pub enum CallError {
     /// with a NUL byte) or the instance had returned fmi2Fatal before.
     #[error("{0} not called: {1}")]
     Refused(&'static str, &'static str),
+    /// The worker process of an isolated instance died during the call (or before it).
+    #[error("the FMU's worker process {1} during {0}")]
+    Crashed(&'static str, crate::isolated::Death),
 }
 
 impl CallError {
@@ -58,7 +61,8 @@ impl CallError {
             | CallError::Pending(f)
             | CallError::Invalid(f, _)
             | CallError::NotExported(f)
-            | CallError::Refused(f, _) => f,
+            | CallError::Refused(f, _)
+            | CallError::Crashed(f, _) => f,
         }
     }
 
@@ -72,6 +76,7 @@ impl CallError {
             CallError::Invalid(..) => "an invalid status",
             CallError::NotExported(_) => "not exported",
             CallError::Refused(..) => "not called",
+            CallError::Crashed(..) => "a crash",
         }
     }
 }

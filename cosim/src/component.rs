@@ -1,0 +1,78 @@
+//! The instance of a component: the FMU in this process, or in a worker process
+//! (`isolate = true`, `--isolate`), where a crash of the FMU is an error of the
+//! component instead of the end of the master. Both have the same calls and results.
+
+use fmi2_host::instance::co_simulation::StatusKind;
+use fmi2_host::{CallResult, Instance, Logger, StepStatus, isolated};
+
+/// One component's instance.
+pub enum Handle {
+    /// Loaded into the master's process.
+    Local(Instance),
+    /// In a worker process.
+    Isolated(Box<isolated::Instance>),
+}
+
+macro_rules! delegate {
+    ($($(#[$doc:meta])* fn $name:ident(&mut self $(, $a:ident: $t:ty)*) -> $r:ty;)*) => {
+        $(
+            $(#[$doc])*
+            #[inline]
+            pub fn $name(&mut self $(, $a: $t)*) -> $r {
+                match self {
+                    Handle::Local(i) => i.$name($($a),*),
+                    Handle::Isolated(i) => i.$name($($a),*),
+                }
+            }
+        )*
+    };
+}
+
+impl Handle {
+    delegate! {
+        /// `fmi2SetupExperiment`.
+        fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> CallResult;
+        /// `fmi2EnterInitializationMode`.
+        fn enter_initialization_mode(&mut self) -> CallResult;
+        /// `fmi2ExitInitializationMode`.
+        fn exit_initialization_mode(&mut self) -> CallResult;
+        /// `fmi2Terminate`.
+        fn terminate(&mut self) -> CallResult;
+        /// `fmi2GetReal`.
+        fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> CallResult;
+        /// `fmi2GetInteger`.
+        fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> CallResult;
+        /// `fmi2GetBoolean`.
+        fn get_boolean(&mut self, vr: &[u32], out: &mut [i32]) -> CallResult;
+        /// `fmi2GetString`.
+        fn get_string(&mut self, vr: &[u32], out: &mut [String]) -> CallResult;
+        /// `fmi2SetReal`.
+        fn set_real(&mut self, vr: &[u32], values: &[f64]) -> CallResult;
+        /// `fmi2SetInteger`.
+        fn set_integer(&mut self, vr: &[u32], values: &[i32]) -> CallResult;
+        /// `fmi2SetBoolean`.
+        fn set_boolean(&mut self, vr: &[u32], values: &[i32]) -> CallResult;
+        /// `fmi2SetString`.
+        fn set_string(&mut self, vr: &[u32], values: &[&str]) -> CallResult;
+        /// `fmi2DoStep`.
+        fn do_step(&mut self, t: f64, h: f64, no_set_state_prior: bool) -> CallResult<StepStatus>;
+        /// `fmi2GetRealStatus`.
+        fn get_real_status(&mut self, kind: StatusKind) -> CallResult<f64>;
+    }
+
+    /// The instance's messages.
+    pub fn logger(&self) -> &Logger {
+        match self {
+            Handle::Local(i) => i.logger(),
+            Handle::Isolated(i) => i.logger(),
+        }
+    }
+
+    /// Whether no call may be made any more (fmi2Fatal, or the worker died).
+    pub fn is_fatal(&self) -> bool {
+        match self {
+            Handle::Local(i) => i.is_fatal(),
+            Handle::Isolated(i) => i.is_fatal(),
+        }
+    }
+}

@@ -1,0 +1,6 @@
+//! `fmi2-worker`: serves one FMU instance for an isolating master over stdin/stdout
+//! (see `fmi2_host::isolated`). Not meant to be run by hand.
+
+fn main() {
+    std::process::exit(fmi2_host::isolated::worker::serve());
+}

@@ -156,8 +156,7 @@ pub fn run(args: RunArgs, verbose: u8, default: Option<DefaultSystem<'_>>) -> Re
             }
             let (text, name, base_dir, default_out) = match (file, &default) {
                 (Some(f), _) => (
-                    std::fs::read_to_string(f)
-                        .with_context(|| format!("cannot read {}", f.display()))?,
+                    system::read_file(f).with_context(|| format!("cannot read {}", f.display()))?,
                     f.display().to_string(),
                     f.parent()
                         .map(Path::to_path_buf)

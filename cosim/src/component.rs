@@ -2,8 +2,66 @@
 //! (`isolate = true`, `--isolate`), where a crash of the FMU is an error of the
 //! component instead of the end of the master. Both have the same calls and results.
 
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
 use fmi2_host::instance::co_simulation::StatusKind;
-use fmi2_host::{CallResult, Instance, Logger, StepStatus, isolated};
+use fmi2_host::{CallResult, Fmu, Instance, Logger, OpenOptions, StepStatus, isolated};
+
+use crate::system::System;
+
+/// The FMUs opened in this process, one per file (drop them after the instances).
+pub type Opened = Vec<(PathBuf, Fmu)>;
+
+/// Open the FMUs (one unpacked archive, parsed description and loaded binary per file;
+/// none for isolated components, whose worker opens its own) and instantiate every
+/// component, in order, each with a logger from `logger`.
+pub fn instantiate(
+    sys: &System,
+    logging_on: bool,
+    logger: fn() -> Logger,
+) -> Result<(Opened, Vec<Handle>)> {
+    let mut fmus: Opened = Vec::new();
+    let mut handles = Vec::new();
+    for c in &sys.components {
+        let context = || format!("{}: fmi2Instantiate failed for {}", c.name, c.fmu.display());
+        if c.isolate {
+            let inst = isolated::Instance::spawn(
+                &c.fmu,
+                &c.name,
+                false,
+                logging_on,
+                logger(),
+                &isolated::SpawnOptions {
+                    preload: c.preload.clone(),
+                    ..isolated::SpawnOptions::default()
+                },
+            )
+            .with_context(context)?;
+            handles.push(Handle::Isolated(Box::new(inst)));
+            continue;
+        }
+        let i = match fmus.iter().position(|(p, _)| *p == c.fmu) {
+            Some(i) => i,
+            None => {
+                let opts = OpenOptions {
+                    preload: c.preload.clone(),
+                    ..OpenOptions::default()
+                };
+                let fmu = Fmu::open(&c.fmu, &opts)
+                    .with_context(|| format!("{}: cannot load {}", c.name, c.fmu.display()))?;
+                fmus.push((c.fmu.clone(), fmu));
+                fmus.len() - 1
+            }
+        };
+        let inst = fmus[i]
+            .1
+            .instantiate(&c.name, false, logging_on, logger())
+            .with_context(context)?;
+        handles.push(Handle::Local(inst));
+    }
+    Ok((fmus, handles))
+}
 
 /// One component's instance.
 pub enum Handle {

@@ -22,8 +22,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
-use fmi2_host::{CallError, Fmu, Logger, OpenOptions, StepStatus, isolated};
+use anyhow::Result;
+use fmi2_host::{CallError, Logger, StepStatus};
 
 use crate::component::Handle;
 
@@ -175,64 +175,18 @@ fn instance_logger() -> Logger {
 /// [`Outcome::failure`] with what was recorded until then.
 pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     let t0 = Instant::now();
-    // One opened FMU (unpacked archive, parsed description, loaded binary) per file.
-    let mut fmus: Vec<(PathBuf, Fmu)> = Vec::new();
-    let mut fmu_of = Vec::new();
-    for c in &sys.components {
-        if c.isolate {
-            // Opened by its worker process.
-            fmu_of.push(None);
-            continue;
-        }
-        let i = match fmus.iter().position(|(p, _)| *p == c.fmu) {
-            Some(i) => i,
-            None => {
-                let fmu = Fmu::open(
-                    &c.fmu,
-                    &OpenOptions {
-                        preload: c.preload.clone(),
-                        ..OpenOptions::default()
-                    },
-                )
-                .with_context(|| format!("{}: cannot load {}", c.name, c.fmu.display()))?;
-                fmus.push((c.fmu.clone(), fmu));
-                fmus.len() - 1
-            }
-        };
-        fmu_of.push(Some(i));
-    }
-    let mut comps: Vec<Comp> = Vec::new();
-    for (c, &i) in sys.components.iter().zip(&fmu_of) {
-        let context = || format!("{}: fmi2Instantiate failed for {}", c.name, c.fmu.display());
-        let inst = match i {
-            Some(i) => Handle::Local(
-                fmus[i]
-                    .1
-                    .instantiate(&c.name, false, opts.fmu_logging, instance_logger())
-                    .with_context(context)?,
-            ),
-            None => Handle::Isolated(Box::new(
-                isolated::Instance::spawn(
-                    &c.fmu,
-                    &c.name,
-                    false,
-                    opts.fmu_logging,
-                    instance_logger(),
-                    &isolated::SpawnOptions {
-                        preload: c.preload.clone(),
-                        ..isolated::SpawnOptions::default()
-                    },
-                )
-                .with_context(context)?,
-            )),
-        };
-        comps.push(Comp {
+    let (fmus, handles) = crate::component::instantiate(sys, opts.fmu_logging, instance_logger)?;
+    let comps: Vec<Comp> = sys
+        .components
+        .iter()
+        .zip(handles)
+        .map(|(c, inst)| Comp {
             name: c.name.clone(),
             inst,
             broken: false,
             initialized: false,
-        });
-    }
+        })
+        .collect();
     let load = t0.elapsed();
 
     let streamer = match &opts.csv {

@@ -21,6 +21,9 @@ use anyhow::{Context, Result, bail};
 
 use crate::model::VarType;
 
+/// Largest signal file read, in bytes (1 GiB: about 20 million rows of a few columns).
+pub const MAX_FILE_SIZE: u64 = 1 << 30;
+
 /// How a signal's Real columns are evaluated between rows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Interpolation {
@@ -58,10 +61,20 @@ pub enum Values {
 }
 
 impl SignalTable {
-    /// Read a CSV file.
+    /// Read a CSV file (at most [`MAX_FILE_SIZE`] bytes).
     pub fn load(path: &Path) -> Result<SignalTable> {
-        let text = std::fs::read_to_string(path)
+        use std::io::Read;
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_FILE_SIZE + 1).read_to_string(&mut text))
             .with_context(|| format!("cannot read signal file {}", path.display()))?;
+        if text.len() as u64 > MAX_FILE_SIZE {
+            bail!(
+                "signal file {}: larger than {} MiB, the limit for signal files",
+                path.display(),
+                MAX_FILE_SIZE >> 20
+            );
+        }
         Self::parse(&text).with_context(|| format!("signal file {}", path.display()))
     }
 

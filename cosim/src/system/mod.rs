@@ -301,8 +301,28 @@ pub struct Source<'a> {
     pub base_dir: PathBuf,
 }
 
+/// Largest system file accepted, in bytes (16 MiB; real ones are a few KiB). Larger
+/// texts are refused before the TOML parser sees them, and [`read_file`] reads no more.
+pub const MAX_FILE_SIZE: usize = 16 << 20;
+
+/// Read a system file, refusing one larger than [`MAX_FILE_SIZE`] without reading it all.
+pub fn read_file(path: &Path) -> anyhow::Result<String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path)?;
+    let mut text = String::new();
+    f.take(MAX_FILE_SIZE as u64 + 1).read_to_string(&mut text)?;
+    if text.len() > MAX_FILE_SIZE {
+        anyhow::bail!(
+            "larger than {} MiB, the limit for system files",
+            MAX_FILE_SIZE >> 20
+        );
+    }
+    Ok(text)
+}
+
 /// Parse and validate a system description. `load` reads an FMU's model description
-/// (normally [`ModelInfo::from_fmu`]).
+/// (normally [`ModelInfo::from_fmu`]). Texts over [`MAX_FILE_SIZE`] are refused; the
+/// TOML parser bounds nesting (deep arrays, inline tables and dotted keys are errors).
 pub fn load(
     src: &Source<'_>,
     overrides: &Overrides,
@@ -315,6 +335,16 @@ pub fn load(
             .map(|p| errors::render(&src.name, src.text, p))
             .collect(),
     };
+    if src.text.len() > MAX_FILE_SIZE {
+        return Err(fail(vec![Problem {
+            loc: Loc::Whole,
+            message: format!(
+                "the file has {} bytes; system files are limited to {} MiB",
+                src.text.len(),
+                MAX_FILE_SIZE >> 20
+            ),
+        }]));
+    }
     let raw: raw::RawSystem = toml::from_str(src.text).map_err(|e| {
         let loc = e.span().map_or(Loc::Whole, Loc::File);
         fail(vec![Problem {

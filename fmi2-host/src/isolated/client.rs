@@ -209,21 +209,10 @@ impl Instance {
             }
             match self.buf[0] {
                 wire::TAG_RESULT => return Ok(()),
-                wire::TAG_LOG => {
-                    let mut r = Fields::new(&self.buf[1..]);
-                    let rec = (|| {
-                        Ok::<_, wire::Malformed>(LogRecord {
-                            status: fmi2Status(r.i32()?),
-                            instance: r.str()?.to_string(),
-                            category: r.str()?.to_string(),
-                            message: r.str()?.to_string(),
-                        })
-                    })();
-                    match rec {
-                        Ok(rec) => self.logger.push(rec),
-                        Err(_) => return Err(self.died(f, true)),
-                    }
-                }
+                wire::TAG_LOG => match log_record(&self.buf[1..]) {
+                    Ok(rec) => self.logger.push(rec),
+                    Err(_) => return Err(self.died(f, true)),
+                },
                 _ => return Err(self.died(f, true)),
             }
         }
@@ -494,6 +483,17 @@ impl Instance {
     }
 }
 
+/// The message of a log frame's body.
+fn log_record(b: &[u8]) -> Result<LogRecord, wire::Malformed> {
+    let mut r = Fields::new(b);
+    Ok(LogRecord {
+        status: fmi2Status(r.i32()?),
+        instance: r.str()?.to_string(),
+        category: r.str()?.to_string(),
+        message: r.str()?.to_string(),
+    })
+}
+
 /// Wait up to `grace` for the child to exit, then kill it.
 fn reap(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
     let until = Instant::now() + grace;
@@ -528,9 +528,15 @@ impl Drop for Instance {
         }
         // EOF on its stdin: the worker frees the instance (unless fmi2Fatal) and exits.
         self.tx = None;
-        // Drain what it still logs while freeing, so it never blocks on a full pipe.
-        let mut sink = Vec::new();
-        while let Ok(true) = wire::recv(&mut self.rx, &mut sink) {}
+        // Relay what it still logs while freeing (it never blocks on a full pipe).
+        let mut frame = Vec::new();
+        while let Ok(true) = wire::recv(&mut self.rx, &mut frame) {
+            if frame[0] == wire::TAG_LOG
+                && let Ok(rec) = log_record(&frame[1..])
+            {
+                self.logger.push(rec);
+            }
+        }
         reap(&mut self.child, Duration::from_secs(5));
     }
 }

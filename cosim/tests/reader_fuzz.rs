@@ -1,0 +1,414 @@
+//! Fuzzing the two text readers of the master: the system file (`cosim::system::load`
+//! with a stub model-description loader, as in `system_file.rs`) and the signal CSV
+//! (`cosim::signal::SignalTable::parse`). Inputs are mutations of valid files (tokens of
+//! the format inserted, ranges deleted, lines duplicated or swapped) and random token
+//! soups. Every case must return (no panic, well under a second) and every error must
+//! name a place: `sys.toml:<line>:<col>`, a command-line option, or — for a problem of
+//! the file as a whole — the key in backquotes; a signal error names its line (or says
+//! the file is empty or has no rows).
+//!
+//! `cargo test` runs 2 000 cases per reader (fixed seed); the `#[ignore]`d
+//! `hundred_thousand_cases_per_reader` runs 100 000 each and prints counts and times:
+//! `cargo test --release -p cosim --test reader_fuzz -- --ignored --nocapture`.
+//! Also here: the size limit and deep nesting (the parser's recursion limit).
+
+use std::path::Path;
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use cosim::model::ModelInfo;
+use cosim::signal::SignalTable;
+use cosim::system::{self, Overrides, Source, SystemError};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+
+const ARM: &str = include_str!("../../modelDescription/ArmPlant.xml");
+
+const COUNTER: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Counter" guid="{0}">
+  <CoSimulation modelIdentifier="Counter" canHandleVariableCommunicationStepSize="true"/>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="0" causality="input" variability="continuous"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="n" valueReference="1" causality="output" variability="discrete" initial="calculated"><Integer/></ScalarVariable>
+    <ScalarVariable name="on" valueReference="2" causality="parameter" variability="fixed" initial="exact"><Boolean start="false"/></ScalarVariable>
+    <ScalarVariable name="label" valueReference="3" causality="parameter" variability="fixed" initial="exact"><String start="a"/></ScalarVariable>
+    <ScalarVariable name="k" valueReference="4" causality="input" variability="discrete"><Integer start="0"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="2" dependencies=""/></Outputs>
+    <InitialUnknowns><Unknown index="2"/></InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+const SEED: &str = r#"name = "fuzz"
+start = 0.0
+stop = 2.0
+step = 0.05
+connections = ["drive.u1 -> ArmPlant.u1", "ArmPlant.y1 -> C.x", "C.n -> C.k"]
+record = ["ArmPlant.y1", "C.n", "drive.u2"]
+
+[[components]]
+name = "ArmPlant"
+fmu = "ArmPlant.fmu"
+parameters = { gain1 = 1.1, noise_seed = 3 }
+isolate = false
+
+[[components]]
+name = "C"
+fmu = "Counter.fmu"
+parameters = { on = true, label = "x" }
+check_step = false
+
+[[signals]]
+name = "drive"
+file = "drive.csv"
+interpolation = "linear"
+
+[report]
+tracking = [{ output = "ArmPlant.y1", reference = "drive.u1", label = "joint 1" }]
+controls = ["ArmPlant.u1"]
+period = 1.0
+plot = "all"
+"#;
+
+const CSV_SEED: &str = "# comment\ntime,u1,u2,\"s,1\"\n0,0.1,0,a\n1,0.1,0,\"b \"\"q\"\"\"\n1,0.2,1e3,c\n\n2.5,-0,inf,d\n";
+
+const SYS_TOKENS: &[&str] = &[
+    "[",
+    "]",
+    "{",
+    "}",
+    "\"",
+    "'",
+    "=",
+    ",",
+    "\n",
+    ".",
+    "->",
+    "#",
+    " ",
+    "0",
+    "-1",
+    "1e308",
+    "1e-320",
+    "nan",
+    "inf",
+    "-inf",
+    "\"\"\"",
+    "'''",
+    "\\u0000",
+    "\\",
+    "\\x",
+    "[[components]]",
+    "[[signals]]",
+    "[report]",
+    "[components]",
+    "name",
+    "fmu",
+    "stop",
+    "step",
+    "start",
+    "parameters",
+    "connections",
+    "record",
+    "isolate",
+    "preload",
+    "ArmPlant",
+    "ArmPlant.y1",
+    "C.n",
+    "drive.u9",
+    "drive.u1 -> C.x",
+    "true",
+    "1979-05-27T07:32:00Z",
+    "\t",
+    "é",
+    "\u{0}",
+    "0x7fffffff",
+    "2147483648",
+    "_",
+    "+",
+    "period",
+    "\"C.on\"",
+    "tracking",
+    "a.b.c",
+    "\r\n",
+];
+
+const CSV_TOKENS: &[&str] = &[
+    ",", "\"", "\n", "\r\n", "#", " ", "time", "0", "-1", "1e308", "nan", "inf", "1e999", "\"\"",
+    "a", "é", "\u{0}", "\t", "u1", "true", ".", "-", "+", "0x10",
+];
+
+fn stub_dir() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = tempfile::tempdir().unwrap();
+        for f in ["ArmPlant.fmu", "Counter.fmu"] {
+            std::fs::write(d.path().join(f), b"").unwrap();
+        }
+        std::fs::write(d.path().join("drive.csv"), "time,u1,u2\n0,0.1,0\n1,0.2,0\n").unwrap();
+        d
+    })
+    .path()
+}
+
+fn infos() -> &'static (ModelInfo, ModelInfo) {
+    static I: OnceLock<(ModelInfo, ModelInfo)> = OnceLock::new();
+    I.get_or_init(|| {
+        (
+            ModelInfo::from_xml(ARM).unwrap(),
+            ModelInfo::from_xml(COUNTER).unwrap(),
+        )
+    })
+}
+
+fn load(text: &str) -> Result<system::System, SystemError> {
+    let src = Source {
+        name: "sys.toml".into(),
+        text,
+        base_dir: stub_dir().to_path_buf(),
+    };
+    let stub = |p: &Path| -> anyhow::Result<ModelInfo> {
+        match p.file_name().and_then(|n| n.to_str()) {
+            Some("ArmPlant.fmu") => Ok(infos().0.clone()),
+            Some("Counter.fmu") => Ok(infos().1.clone()),
+            _ => anyhow::bail!("not a stub FMU"),
+        }
+    };
+    system::load(&src, &Overrides::default(), &stub)
+}
+
+/// Whether a rendered problem names where it is.
+fn names_a_place(p: &str) -> bool {
+    if let Some(rest) = p.strip_prefix("  sys.toml:") {
+        let mut it = rest.splitn(3, ':');
+        let line = it.next().is_some_and(|l| l.parse::<usize>().is_ok());
+        let col = it.next().is_some_and(|c| c.parse::<usize>().is_ok());
+        if line && col {
+            return true;
+        }
+        // The file as a whole: the message names the key or the element.
+        return rest.starts_with(' ') && (rest.contains('`') || rest.contains('"'));
+    }
+    p.starts_with("  --")
+}
+
+fn signal_error_named(e: &str) -> bool {
+    e.starts_with("line ") || e.starts_with("empty file") || e.starts_with("no data rows")
+}
+
+/// A mutation: (kind, position, length, token).
+type Op = (u8, usize, usize, usize);
+
+fn mutate(seed: &str, tokens: &[&str], ops: &[Op]) -> String {
+    let mut s: Vec<char> = seed.chars().collect();
+    for &(kind, pos, len, tok) in ops {
+        let n = s.len().max(1);
+        let at = pos % n;
+        match kind % 5 {
+            0 | 1 => {
+                let t: Vec<char> = tokens[tok % tokens.len()].chars().collect();
+                let at = at.min(s.len());
+                s.splice(at..at, t);
+            }
+            2 => {
+                let end = (at + len).min(s.len());
+                s.drain(at.min(end)..end);
+            }
+            3 => {
+                let end = (at + len).min(s.len());
+                let t: Vec<char> = s[at.min(end)..end].to_vec();
+                s.splice(end..end, t);
+            }
+            _ => {
+                // Swap two lines.
+                let text: String = s.iter().collect();
+                let mut lines: Vec<&str> = text.split('\n').collect();
+                let k = lines.len();
+                lines.swap(at % k, tok % k);
+                s = lines.join("\n").chars().collect();
+            }
+        }
+    }
+    s.into_iter().collect()
+}
+
+fn soup(tokens: &[&str], picks: &[usize]) -> String {
+    picks.iter().map(|&i| tokens[i % tokens.len()]).collect()
+}
+
+fn ops() -> impl Strategy<Value = Vec<Op>> {
+    prop::collection::vec((0u8..5, any::<usize>(), 0usize..40, any::<usize>()), 1..10)
+}
+
+/// One system-file case; `Ok(true)` if it loaded.
+fn system_case(text: &str) -> Result<bool, TestCaseError> {
+    let t0 = Instant::now();
+    let r = load(text);
+    let dt = t0.elapsed();
+    prop_assert!(dt < Duration::from_secs(1), "{dt:?} for {text:?}");
+    match r {
+        Ok(_) => Ok(true),
+        Err(e) => {
+            for p in &e.problems {
+                prop_assert!(names_a_place(p), "no place in {p:?}\nfor {text:?}");
+            }
+            prop_assert!(!e.problems.is_empty());
+            Ok(false)
+        }
+    }
+}
+
+fn signal_case(text: &str) -> Result<bool, TestCaseError> {
+    let t0 = Instant::now();
+    let r = SignalTable::parse(text);
+    prop_assert!(t0.elapsed() < Duration::from_secs(1));
+    match r {
+        Ok(t) => {
+            prop_assert!(t.times.windows(2).all(|w| w[0] <= w[1]));
+            prop_assert!(t.cells.iter().all(|c| c.len() == t.times.len()));
+            Ok(true)
+        }
+        Err(e) => {
+            let e = format!("{e:#}");
+            prop_assert!(signal_error_named(&e), "no place in {e:?}\nfor {text:?}");
+            Ok(false)
+        }
+    }
+}
+
+/// Run `cases` of each generator for both readers; (cases, accepted) per reader.
+fn fuzz(cases: u32) -> [(u32, u32); 2] {
+    let mut counts = [(0, 0); 2];
+    let config = Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    };
+    let rng = || TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]);
+    let mut ok = 0;
+    let mut runner = TestRunner::new_with_rng(config.clone(), rng());
+    runner
+        .run(
+            &prop_oneof![
+                3 => ops().prop_map(|o| mutate(SEED, SYS_TOKENS, &o)),
+                1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(SYS_TOKENS, &p)),
+            ],
+            |text| {
+                ok += u32::from(system_case(&text)?);
+                Ok(())
+            },
+        )
+        .unwrap();
+    counts[0] = (cases, ok);
+    let mut ok = 0;
+    let mut runner = TestRunner::new_with_rng(config, rng());
+    runner
+        .run(
+            &prop_oneof![
+                3 => ops().prop_map(|o| mutate(CSV_SEED, CSV_TOKENS, &o)),
+                1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(CSV_TOKENS, &p)),
+            ],
+            |text| {
+                ok += u32::from(signal_case(&text)?);
+                Ok(())
+            },
+        )
+        .unwrap();
+    counts[1] = (cases, ok);
+    counts
+}
+
+#[test]
+fn the_seeds_are_valid() {
+    if let Err(e) = load(SEED) {
+        panic!("{e}");
+    }
+    let t = SignalTable::parse(CSV_SEED).unwrap();
+    assert_eq!(t.columns, ["u1", "u2", "s,1"]);
+    assert_eq!(t.times.len(), 4);
+}
+
+#[test]
+fn two_thousand_cases_per_reader() {
+    let [(n, ok_sys), (_, ok_sig)] = fuzz(2000);
+    eprintln!("{n} cases per reader: {ok_sys} system files and {ok_sig} signal files accepted");
+    // Mutations must also keep some inputs valid, or the fuzzer only tests the parser.
+    assert!(ok_sys > 20 && ok_sig > 20, "{ok_sys} {ok_sig}");
+}
+
+#[test]
+#[ignore = "100 000 cases per reader, about a minute in release"]
+fn hundred_thousand_cases_per_reader() {
+    let t0 = Instant::now();
+    let [(n, ok_sys), (_, ok_sig)] = fuzz(100_000);
+    println!(
+        "{n} cases per reader in {:.1} s: {ok_sys} system files and {ok_sig} signal files accepted, the rest refused with a located message",
+        t0.elapsed().as_secs_f64()
+    );
+}
+
+fn assert_refused(text: &str, what: &str) {
+    let t0 = Instant::now();
+    match load(text) {
+        Ok(_) => panic!("{what}: accepted"),
+        Err(e) => {
+            assert!(
+                t0.elapsed() < Duration::from_secs(5),
+                "{what}: {:?}",
+                t0.elapsed()
+            );
+            for p in &e.problems {
+                assert!(names_a_place(p), "{what}: {p}");
+            }
+        }
+    }
+}
+
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    let n = 10_000;
+    let arrays = format!("x = {}{}\n", "[".repeat(n), "]".repeat(n));
+    assert_refused(&arrays, "10 000 nested arrays");
+    let tables = format!("x = {}1{}\n", "{ a = ".repeat(n), " }".repeat(n));
+    assert_refused(&tables, "10 000 nested inline tables");
+    let dotted = format!("[[{}]]\n", vec!["a"; n].join("."));
+    assert_refused(&dotted, "a 10 000-deep [[a.a...]] header");
+    let dotted_key = format!("{} = 1\n", vec!["a"; n].join("."));
+    assert_refused(&dotted_key, "a 10 000-part dotted key");
+    let params = format!(
+        "stop = 1.0\nstep = 0.1\n[[components]]\nname = \"C\"\nfmu = \"Counter.fmu\"\nparameters = {{ label = {}1{} }}\n",
+        "[".repeat(n),
+        "]".repeat(n)
+    );
+    assert_refused(&params, "a deep parameter value");
+}
+
+#[test]
+fn a_file_over_the_limit_is_refused_before_parsing() {
+    // 50 MB of a comment: valid TOML, but over the limit.
+    let big = format!("{SEED}#{}\n", "x".repeat(50 << 20));
+    let t0 = Instant::now();
+    let e = load(&big).err().expect("refused");
+    assert!(
+        t0.elapsed() < Duration::from_millis(500),
+        "{:?}",
+        t0.elapsed()
+    );
+    assert!(
+        e.to_string().contains("system files are limited to 16 MiB"),
+        "{e}"
+    );
+    // And `read_file` stops reading at the limit.
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("big.toml");
+    std::fs::write(&p, &big).unwrap();
+    let e = system::read_file(&p).unwrap_err().to_string();
+    assert!(e.contains("larger than 16 MiB"), "{e}");
+    // Just under the limit is parsed.
+    let fits = format!(
+        "{SEED}#{}\n",
+        "x".repeat(system::MAX_FILE_SIZE - SEED.len() - 3)
+    );
+    assert!(load(&fits).is_ok());
+}

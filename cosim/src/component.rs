@@ -64,6 +64,8 @@ pub fn instantiate(
 }
 
 /// One component's instance.
+// The local instance is the hot path and there is one per component: not boxed.
+#[allow(clippy::large_enum_variant)]
 pub enum Handle {
     /// Loaded into the master's process.
     Local(Instance),

@@ -534,12 +534,10 @@ impl<'s> Machine<'s> {
                     }
                     Some(Values::Integer(v)) => slots.i[sg.slot] = v[row],
                     Some(Values::Boolean(v)) => slots.b[sg.slot] = v[row],
-                    Some(Values::String(v)) => {
-                        if slots.s[sg.slot] != v[row] {
-                            slots.s[sg.slot].clone_from(&v[row]);
-                        }
+                    Some(Values::String(v)) if slots.s[sg.slot] != v[row] => {
+                        slots.s[sg.slot].clone_from(&v[row]);
                     }
-                    None => {}
+                    Some(Values::String(_)) | None => {}
                 }
             }
             for s in &mut lv.sets {

@@ -156,7 +156,9 @@ impl Streamer {
     #[inline]
     pub fn row_done(&mut self, k: usize) {
         if self.chunk.rows >= CHUNK_ROWS
-            || (k % 64 == 0 && self.chunk.rows > 0 && self.last_send.elapsed() >= MAX_DELAY)
+            || (k.is_multiple_of(64)
+                && self.chunk.rows > 0
+                && self.last_send.elapsed() >= MAX_DELAY)
         {
             self.send();
         }

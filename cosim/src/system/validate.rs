@@ -405,10 +405,10 @@ impl Validator {
                 continue;
             };
             let tt = sys.components[tc].info.variables[tv].ty;
-            if let Node::Signal { sig, col } = from {
-                if !self.type_signal(sys, sig, col, tt, &loc) {
-                    continue;
-                }
+            if let Node::Signal { sig, col } = from
+                && !self.type_signal(sys, sig, col, tt, &loc)
+            {
+                continue;
             }
             let ft = sys.node_type(from);
             // Enumerations travel as Integers (fmi2GetInteger/fmi2SetInteger).
@@ -459,7 +459,7 @@ impl Validator {
     ) -> bool {
         let access = ty.access();
         let s = &mut sys.signals[sig];
-        if let Some(_) = &s.data[col] {
+        if s.data[col].is_some() {
             let have = s.column_type(col);
             if have != access {
                 self.err(

@@ -363,7 +363,7 @@ impl Instance {
         self.roundtrip(F)?;
         let (_, at) = self.outcome(F)?;
         let x = Fields::new(&self.buf[at..]).f64();
-        x.or_else(|_| Err(self.died(F, true)))
+        x.map_err(|_| self.died(F, true))
     }
 }
 

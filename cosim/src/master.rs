@@ -22,8 +22,10 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
-use fmi2_host::{CallError, Fmu, Instance, Logger, OpenOptions, StepStatus};
+use anyhow::Result;
+use fmi2_host::{CallError, Logger, StepStatus};
+
+use crate::component::Handle;
 
 use crate::model::VarType;
 use crate::recording::{Column, Recording};
@@ -74,7 +76,7 @@ pub struct Outcome {
 
 struct Comp {
     name: String,
-    inst: Instance,
+    inst: Handle,
     /// fmi2Error/fmi2Fatal seen: no fmi2Terminate.
     broken: bool,
     /// Left initialization mode: before that FMI 2.0 allows fmi2FreeInstance (and
@@ -173,42 +175,18 @@ fn instance_logger() -> Logger {
 /// [`Outcome::failure`] with what was recorded until then.
 pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     let t0 = Instant::now();
-    // One opened FMU (unpacked archive, parsed description, loaded binary) per file.
-    let mut fmus: Vec<(PathBuf, Fmu)> = Vec::new();
-    let mut fmu_of = Vec::new();
-    for c in &sys.components {
-        let i = match fmus.iter().position(|(p, _)| *p == c.fmu) {
-            Some(i) => i,
-            None => {
-                let fmu = Fmu::open(
-                    &c.fmu,
-                    &OpenOptions {
-                        preload: c.preload.clone(),
-                        ..OpenOptions::default()
-                    },
-                )
-                .with_context(|| format!("{}: cannot load {}", c.name, c.fmu.display()))?;
-                fmus.push((c.fmu.clone(), fmu));
-                fmus.len() - 1
-            }
-        };
-        fmu_of.push(i);
-    }
-    let mut comps: Vec<Comp> = Vec::new();
-    for (c, &i) in sys.components.iter().zip(&fmu_of) {
-        let inst = fmus[i]
-            .1
-            .instantiate(&c.name, false, opts.fmu_logging, instance_logger())
-            .with_context(|| {
-                format!("{}: fmi2Instantiate failed for {}", c.name, c.fmu.display())
-            })?;
-        comps.push(Comp {
+    let (fmus, handles) = crate::component::instantiate(sys, opts.fmu_logging, instance_logger)?;
+    let comps: Vec<Comp> = sys
+        .components
+        .iter()
+        .zip(handles)
+        .map(|(c, inst)| Comp {
             name: c.name.clone(),
             inst,
             broken: false,
             initialized: false,
-        });
-    }
+        })
+        .collect();
     let load = t0.elapsed();
 
     let streamer = match &opts.csv {
@@ -756,6 +734,19 @@ impl<'s> Machine<'s> {
 
     fn describe(&mut self, f: Failure, when: &str) -> anyhow::Error {
         let comp = &mut self.comps[f.comp];
+        if let CallError::Crashed(func, death) = f.err {
+            comp.broken = true;
+            let last = comp
+                .inst
+                .logger()
+                .last_problem()
+                .map(|r| format!(" (its last message: {})", r.message))
+                .unwrap_or_default();
+            return anyhow::anyhow!(
+                "{} crashed {when}: its isolated process {death} during {func}{last}; the other components were terminated",
+                comp.name
+            );
+        }
         if !matches!(f.err, CallError::Discard(_) | CallError::Pending(_)) {
             comp.broken = true;
         }

@@ -14,6 +14,7 @@
 //! parameters = { gain1 = 1.1 }
 //!
 //! preload = []                   # libraries loaded (RTLD_GLOBAL) before the FMU
+//! isolate = false                # true: run it in a worker process (crash-safe)
 //!
 //! [[signals]]                     # a CSV file as a component whose outputs are its columns
 //! name = "drive"
@@ -70,6 +71,9 @@ pub struct Component {
     pub parameters: Vec<(usize, Value)>,
     /// Libraries to load with RTLD_GLOBAL before the FMU's binary.
     pub preload: Vec<PathBuf>,
+    /// Run the FMU in a worker process (`isolate = true`): a crash of its code is an
+    /// error of this component, the other components are terminated and the rows kept.
+    pub isolate: bool,
 }
 
 /// One CSV input signal.
@@ -297,8 +301,28 @@ pub struct Source<'a> {
     pub base_dir: PathBuf,
 }
 
+/// Largest system file accepted, in bytes (16 MiB; real ones are a few KiB). Larger
+/// texts are refused before the TOML parser sees them, and [`read_file`] reads no more.
+pub const MAX_FILE_SIZE: usize = 16 << 20;
+
+/// Read a system file, refusing one larger than [`MAX_FILE_SIZE`] without reading it all.
+pub fn read_file(path: &Path) -> anyhow::Result<String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path)?;
+    let mut text = String::new();
+    f.take(MAX_FILE_SIZE as u64 + 1).read_to_string(&mut text)?;
+    if text.len() > MAX_FILE_SIZE {
+        anyhow::bail!(
+            "larger than {} MiB, the limit for system files",
+            MAX_FILE_SIZE >> 20
+        );
+    }
+    Ok(text)
+}
+
 /// Parse and validate a system description. `load` reads an FMU's model description
-/// (normally [`ModelInfo::from_fmu`]).
+/// (normally [`ModelInfo::from_fmu`]). Texts over [`MAX_FILE_SIZE`] are refused; the
+/// TOML parser bounds nesting (deep arrays, inline tables and dotted keys are errors).
 pub fn load(
     src: &Source<'_>,
     overrides: &Overrides,
@@ -320,6 +344,16 @@ pub(crate) fn validate_source(
     overrides: &Overrides,
     load: &dyn Fn(&Path) -> anyhow::Result<ModelInfo>,
 ) -> Result<System, Vec<Problem>> {
+    if src.text.len() > MAX_FILE_SIZE {
+        return Err(vec![Problem {
+            loc: Loc::Whole,
+            message: format!(
+                "the file has {} bytes; system files are limited to {} MiB",
+                src.text.len(),
+                MAX_FILE_SIZE >> 20
+            ),
+        }]);
+    }
     let raw: raw::RawSystem = toml::from_str(src.text).map_err(|e| {
         let loc = e.span().map_or(Loc::Whole, Loc::File);
         vec![Problem {

@@ -8,6 +8,9 @@
 //! `fmi2-slave` (the export side) and `fmi2-host` (the host side) both use these, so a
 //! signature or an enum value cannot differ between the two.
 
+// Pure declarations and math: no unsafe anywhere, and none may creep in.
+#![forbid(unsafe_code)]
+
 pub mod enums;
 pub mod ffi;
 

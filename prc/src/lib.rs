@@ -5,6 +5,9 @@
 //! controller side (`internal_model` → `augmented` → `dare` → `observer`, `mpc`,
 //! `constraints`, `controller`) and the built-in reference (`trajectory`).
 
+// Pure declarations and math: no unsafe anywhere, and none may creep in.
+#![forbid(unsafe_code)]
+
 pub mod analysis;
 pub mod augmented;
 mod blockmv;

@@ -1,4 +1,6 @@
-//! The non-binary files of an FMU archive, written from the model's [`ModelInfo`].
+//! The non-binary files of an FMU archive, written from the model's [`ModelInfo`], and
+//! the check that committed copies of them are up to date. Nothing here knows a
+//! repository: every path, and whether to rewrite, is the caller's.
 
 use std::fs;
 use std::path::Path;
@@ -29,26 +31,66 @@ pub fn write_fmu_files<M: Model>(dir: &Path) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Check the generated files that are kept in the repository against the variable table:
-/// `modelDescription/<modelIdentifier>.xml` and the variable table in `README.md`, both
-/// under `workspace_root`. With `PRC_FMU_BLESS` set in the environment they are rewritten
-/// instead. Each FMU crate runs this in a unit test.
-pub fn check_committed_files<M: Model>(workspace_root: &Path) -> Result<(), String> {
-    let info = M::info();
-    let bless = std::env::var_os("PRC_FMU_BLESS").is_some();
-    let path = workspace_root
-        .join("modelDescription")
-        .join(format!("{}.xml", info.model_identifier));
-    let generated = crate::xml::model_description(info);
-    if bless {
-        fs::write(&path, &generated).map_err(|e| format!("{}: {e}", path.display()))?;
+/// The whole `main` of an FMU crate's file-writer binary: writes the files of `M` (see
+/// [`write_fmu_files`]) into the directory given as the only argument, exits 1 with a
+/// message on failure. A binary of the FMU crate itself, so the files come from the very
+/// table compiled into the FMU.
+pub fn main<M: Model>() {
+    let mut args = std::env::args_os();
+    let program = args
+        .next()
+        .and_then(|p| {
+            Path::new(&p)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+        })
+        .unwrap_or_else(|| format!("{}-fmu-files", M::info().model_identifier));
+    let (Some(dir), None) = (args.next(), args.next()) else {
+        eprintln!(
+            "usage: {program} DIR\nwrites the non-binary files of {}.fmu into DIR",
+            M::info().model_identifier
+        );
+        std::process::exit(2);
+    };
+    if let Err(e) = write_fmu_files::<M>(Path::new(&dir)) {
+        eprintln!("{program}: {e}");
+        std::process::exit(1);
     }
-    let committed = fs::read_to_string(&path).unwrap_or_default();
+}
+
+/// Where the committed copies of generated files are, for [`check_committed_files`].
+#[derive(Clone, Copy, Debug)]
+pub struct CommittedFiles<'a> {
+    /// The committed copy of the model's `modelDescription.xml`.
+    pub model_description: &'a Path,
+    /// A Markdown file holding the variable table between the markers of
+    /// [`crate::markdown::check_table`], if any.
+    pub markdown: Option<&'a Path>,
+    /// Rewrite the files from the table instead of checking them.
+    pub bless: bool,
+    /// How to regenerate them, quoted in the error when a file differs.
+    pub regenerate: &'a str,
+}
+
+/// Check the committed copies of the generated files against the variable table of `M`
+/// (or, with `bless`, rewrite them). Each FMU crate runs this in a unit test.
+pub fn check_committed_files<M: Model>(files: &CommittedFiles<'_>) -> Result<(), String> {
+    let info = M::info();
+    let path = files.model_description;
+    let generated = crate::xml::model_description(info);
+    if files.bless {
+        fs::write(path, &generated).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    let committed = fs::read_to_string(path).unwrap_or_default();
     if committed != generated {
         return Err(format!(
-            "{} differs from the variable table; regenerate with PRC_FMU_BLESS=1 cargo test --release",
-            path.display()
+            "{} differs from the variable table; regenerate with {}",
+            path.display(),
+            files.regenerate
         ));
     }
-    crate::markdown::check_readme(info, &workspace_root.join("README.md"), bless)
+    match files.markdown {
+        Some(md) => crate::markdown::check_table(info, md, files.bless, files.regenerate),
+        None => Ok(()),
+    }
 }

@@ -5,7 +5,8 @@
 //! [`Model::do_step`]. Everything else an FMI host relies on is done here, once: the
 //! calling-sequence state machine ([`fsm`]), pointer, value-reference, type and
 //! causality checks, panic containment, logging with categories ([`logger`]), string
-//! lifetimes, FMU-state snapshots and their versioned serialization ([`state_io`]),
+//! lifetimes, FMU-state snapshots and their versioned serialization ([`api::state`],
+//! [`state_io`]),
 //! resource-location parsing ([`resource`]), the GUID ([`guid`]) and the
 //! modelDescription.xml / HTML writers ([`xml`], [`html`]).
 //!
@@ -31,8 +32,11 @@ pub use fmi2_types::ffi;
 
 use std::path::PathBuf;
 
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
 pub use logger::{Category, Logger};
-pub use state_io::{StateError, StateReader, StateWriter};
+pub use state_io::StateError;
 pub use values::Values;
 pub use variables::{
     BaseUnit, Causality, DefaultExperiment, Initial, ModelInfo, Start, Unit, VarType, Variability,
@@ -88,8 +92,9 @@ pub enum StepError {
 /// [`Values`], indexed by value reference; the model keeps only what is not a variable
 /// (designs, internal states).
 pub trait Model: Clone + Send + Sized + 'static {
-    /// Version of the model's serialized payload ([`Model::serialize`]); bump it when the
-    /// payload layout changes so older states are rejected with a clear message.
+    /// Version of the model's serialized payload ([`Model::State`]); bump it when its
+    /// layout changes (fields added, removed, reordered or retyped) so older states are
+    /// rejected with a message naming both versions.
     const STATE_VERSION: u32;
 
     /// The static description: identification and the variable table.
@@ -118,19 +123,26 @@ pub trait Model: Clone + Send + Sized + 'static {
         h: f64,
     ) -> Result<(), StepError>;
 
-    /// Write the model's non-variable state (variables are saved by the layer). Only
-    /// called while that state can be observed: not in Instantiated, not in
-    /// InitializationMode with parameters changed since the last [`Model::initialize`],
-    /// not in Error; such states restore with a fresh [`Model::new`] instead, so a
-    /// model may refuse in `deserialize` whatever does not fit the restored parameters.
-    fn serialize(&self, w: &mut StateWriter);
+    /// The model's non-variable state as plain data (variables are saved by the
+    /// layer), serialized by the layer with serde (postcard) inside its versioned,
+    /// checksummed envelope. In-memory FMU states clone the model instead.
+    type State: Serialize + DeserializeOwned;
 
-    /// Read back what [`Model::serialize`] wrote. `values` already holds the restored
-    /// variables, so a model can re-derive a design from restored parameters.
-    fn deserialize(
+    /// The model's state now. Only called while that state can be observed: not in
+    /// Instantiated, not in InitializationMode with parameters changed since the last
+    /// [`Model::initialize`], not in Error; such states restore with a fresh
+    /// [`Model::new`] instead, so a model may refuse in [`Model::restore_state`]
+    /// whatever does not fit the restored parameters.
+    fn save_state(&self) -> Self::State;
+
+    /// Continue from `state`, saved by [`Model::save_state`] (maybe by another instance
+    /// or process). `values` already holds the restored variables, so a model can
+    /// re-derive a design from restored parameters; an `Err` says why the state does not
+    /// fit them (the layer prefixes "FMU state does not fit: ").
+    fn restore_state(
         &mut self,
-        r: &mut StateReader<'_>,
+        state: Self::State,
         values: &Values,
         ctx: &Context<'_>,
-    ) -> Result<(), StateError>;
+    ) -> Result<(), String>;
 }

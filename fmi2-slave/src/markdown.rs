@@ -6,15 +6,22 @@ use std::fmt::Write;
 use crate::variables::{ModelInfo, Start};
 use crate::xml::real;
 
-/// Marker lines around a generated table in a Markdown file.
-pub fn markers(info: &ModelInfo) -> (String, String) {
-    (
-        format!(
-            "<!-- variables:{} (generated from the Rust variable table; PRC_FMU_BLESS=1 cargo test updates it) -->",
-            info.model_identifier
-        ),
-        format!("<!-- /variables:{} -->", info.model_identifier),
-    )
+/// Where the generated table of `info` sits in `text`: the end of the begin marker
+/// `<!-- variables:<modelIdentifier> … -->` (any note may follow the identifier) and the
+/// start of the end marker `<!-- /variables:<modelIdentifier> -->`.
+fn table_span(info: &ModelInfo, text: &str) -> Option<(usize, usize)> {
+    let begin = format!("<!-- variables:{}", info.model_identifier);
+    let end = format!("<!-- /variables:{} -->", info.model_identifier);
+    // The identifier must end there (ArmPlant is not ArmPlant2).
+    let a = text.match_indices(&begin).map(|(i, _)| i).find(|&i| {
+        matches!(
+            text[i + begin.len()..].chars().next(),
+            Some(' ' | '-' | '\n')
+        )
+    })?;
+    let a = a + text[a..].find("-->")? + "-->".len();
+    let b = a + text[a..].find(&end)?;
+    Some((a, b))
 }
 
 /// One Markdown table row per variable.
@@ -54,31 +61,66 @@ pub fn variable_table(info: &ModelInfo) -> String {
     t
 }
 
-/// Check (or, with `bless`, rewrite) the generated table between the markers in `path`.
-pub fn check_readme(info: &ModelInfo, path: &std::path::Path, bless: bool) -> Result<(), String> {
+/// Check (or, with `bless`, rewrite) the generated table between the markers (see
+/// `table_span`) in the Markdown file `path`; `regenerate` says how, in the error.
+pub fn check_table(
+    info: &ModelInfo,
+    path: &std::path::Path,
+    bless: bool,
+    regenerate: &str,
+) -> Result<(), String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let (begin, end) = markers(info);
-    let table = variable_table(info);
-    let (Some(a), Some(b)) = (text.find(&begin), text.find(&end)) else {
+    let Some((a, b)) = table_span(info, &text) else {
         return Err(format!(
-            "{}: markers for {} not found ({begin})",
+            "{}: markers <!-- variables:{id} ... --> and <!-- /variables:{id} --> not found",
             path.display(),
-            info.model_identifier
+            id = info.model_identifier
         ));
     };
-    let current = &text[a + begin.len()..b];
-    let wanted = format!("\n{table}");
-    if current == wanted {
+    let wanted = format!("\n{}", variable_table(info));
+    if text[a..b] == wanted {
         return Ok(());
     }
     if bless {
-        let updated = format!("{}{}{}", &text[..a + begin.len()], wanted, &text[b..]);
+        let updated = format!("{}{}{}", &text[..a], wanted, &text[b..]);
         std::fs::write(path, updated).map_err(|e| e.to_string())?;
         return Ok(());
     }
     Err(format!(
-        "{}: the {} variable table differs from the Rust table; regenerate with PRC_FMU_BLESS=1 cargo test --release",
+        "{}: the {} variable table differs from the Rust table; regenerate with {regenerate}",
         path.display(),
         info.model_identifier
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::variables::{DefaultExperiment, ModelInfo};
+
+    static INFO: ModelInfo = ModelInfo {
+        model_name: "M",
+        model_identifier: "M",
+        description: "",
+        version: "0",
+        can_handle_variable_step: true,
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            step_size: 0.1,
+        },
+        units: &[],
+        variables: &[],
+        documentation_html: "",
+        resources: &[],
+    };
+
+    #[test]
+    fn the_table_is_found_after_any_note_and_not_in_a_longer_identifier() {
+        let text = "<!-- variables:M2 x -->\nold\n<!-- /variables:M2 -->\n<!-- variables:M (any note) -->\nold\n<!-- /variables:M -->";
+        let (a, b) = table_span(&INFO, text).unwrap();
+        assert_eq!(&text[a..b], "\nold\n");
+        assert!(text[..a].ends_with("(any note) -->"));
+        assert!(table_span(&INFO, "<!-- variables:MM -->\n<!-- /variables:M -->").is_none());
+    }
 }

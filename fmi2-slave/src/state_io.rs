@@ -8,20 +8,22 @@
 //! guid       str      the model's GUID (variable table)
 //! version    u32      the model's STATE_VERSION (its payload layout)
 //! length     u64      payload length
-//! payload    bytes
+//! payload    bytes    postcard of the layer's part and the model's `Model::State`
 //! checksum   u64      FNV-1a 64 of everything before it
 //! ```
-//! All integers little-endian, `str` = u32 length + UTF-8 bytes, f64 as IEEE bits. Every
-//! read is bounds-checked: truncated, corrupted or foreign bytes give an error, never a
-//! panic.
+//! All envelope integers little-endian, `str` = u32 length + UTF-8 bytes. Every read is
+//! bounds-checked: truncated, corrupted or foreign bytes give an error, never a panic.
 
 use std::fmt;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
 
 const MAGIC: &[u8; 8] = b"PRCFMU2\0";
 /// Version of the envelope above and of the layer's part of the payload; bump when
 /// either changes. 2: a flag says whether the model payload follows (see
-/// `api::model_is_live`).
-pub const LAYER_LAYOUT_VERSION: u32 = 2;
+/// `api::state`); 3: the payload is postcard (layer part and model state).
+pub const LAYER_LAYOUT_VERSION: u32 = 3;
 
 /// Why bytes could not be read back as an FMU state.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -42,76 +44,36 @@ pub fn fnv1a64(data: &[u8]) -> u64 {
     })
 }
 
-/// Appends plain data to a byte buffer.
+/// Appends the envelope's plain data to a byte buffer.
 #[derive(Default)]
-pub struct StateWriter {
+struct Writer {
     buf: Vec<u8>,
 }
 
-impl StateWriter {
-    /// An empty writer.
-    pub fn new() -> Self {
-        Self::default()
-    }
-    /// Append a u8.
-    pub fn u8(&mut self, x: u8) {
-        self.buf.push(x);
-    }
-    /// Append a bool.
-    pub fn bool(&mut self, x: bool) {
-        self.buf.push(u8::from(x));
-    }
-    /// Append a u32.
-    pub fn u32(&mut self, x: u32) {
+impl Writer {
+    fn u32(&mut self, x: u32) {
         self.buf.extend_from_slice(&x.to_le_bytes());
     }
-    /// Append an i32.
-    pub fn i32(&mut self, x: i32) {
+    fn u64(&mut self, x: u64) {
         self.buf.extend_from_slice(&x.to_le_bytes());
     }
-    /// Append a u64.
-    pub fn u64(&mut self, x: u64) {
-        self.buf.extend_from_slice(&x.to_le_bytes());
-    }
-    /// Append an f64 (exact bits).
-    pub fn f64(&mut self, x: f64) {
-        self.buf.extend_from_slice(&x.to_bits().to_le_bytes());
-    }
-    /// Append a length-prefixed slice of f64.
-    pub fn f64s(&mut self, xs: &[f64]) {
-        self.u64(xs.len() as u64);
-        for &x in xs {
-            self.f64(x);
-        }
-    }
-    /// Append a length-prefixed string.
-    pub fn str(&mut self, s: &str) {
+    fn str(&mut self, s: &str) {
         self.u32(s.len() as u32);
         self.buf.extend_from_slice(s.as_bytes());
     }
-    /// Append raw bytes with a length prefix.
-    pub fn bytes(&mut self, b: &[u8]) {
+    fn bytes(&mut self, b: &[u8]) {
         self.u64(b.len() as u64);
         self.buf.extend_from_slice(b);
     }
-    /// The bytes written so far.
-    pub fn into_inner(self) -> Vec<u8> {
-        self.buf
-    }
 }
 
-/// Reads plain data back, bounds-checked.
-pub struct StateReader<'a> {
+/// Reads the envelope back, bounds-checked.
+struct Reader<'a> {
     data: &'a [u8],
     pos: usize,
 }
 
-impl<'a> StateReader<'a> {
-    /// A reader over `data`.
-    pub fn new(data: &'a [u8]) -> Self {
-        StateReader { data, pos: 0 }
-    }
-
+impl<'a> Reader<'a> {
     fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], StateError> {
         let end = self.pos.checked_add(n).filter(|&e| e <= self.data.len());
         match end {
@@ -133,76 +95,26 @@ impl<'a> StateReader<'a> {
         a.copy_from_slice(s);
         Ok(a)
     }
-    /// Read a u8.
-    pub fn u8(&mut self, what: &str) -> Result<u8, StateError> {
-        Ok(self.array::<1>(what)?[0])
-    }
-    /// Read a bool (0 or 1; anything else is corruption).
-    pub fn bool(&mut self, what: &str) -> Result<bool, StateError> {
-        match self.u8(what)? {
-            0 => Ok(false),
-            1 => Ok(true),
-            x => Err(StateError(format!(
-                "FMU state is corrupted: {what} = {x} is not a boolean"
-            ))),
-        }
-    }
-    /// Read a u32.
-    pub fn u32(&mut self, what: &str) -> Result<u32, StateError> {
+    fn u32(&mut self, what: &str) -> Result<u32, StateError> {
         Ok(u32::from_le_bytes(self.array(what)?))
     }
-    /// Read an i32.
-    pub fn i32(&mut self, what: &str) -> Result<i32, StateError> {
-        Ok(i32::from_le_bytes(self.array(what)?))
-    }
-    /// Read a u64.
-    pub fn u64(&mut self, what: &str) -> Result<u64, StateError> {
+    fn u64(&mut self, what: &str) -> Result<u64, StateError> {
         Ok(u64::from_le_bytes(self.array(what)?))
     }
-    /// Read an f64.
-    pub fn f64(&mut self, what: &str) -> Result<f64, StateError> {
-        Ok(f64::from_bits(self.u64(what)?))
-    }
-    /// Read a length-prefixed f64 slice into `out`, whose length must match.
-    pub fn f64s_into(&mut self, out: &mut [f64], what: &str) -> Result<(), StateError> {
-        let n = self.u64(what)?;
-        if n != out.len() as u64 {
-            return Err(StateError(format!(
-                "FMU state does not fit this instance: {what} has {n} values, expected {}",
-                out.len()
-            )));
-        }
-        for x in out.iter_mut() {
-            *x = self.f64(what)?;
-        }
-        Ok(())
-    }
-    /// Read a length-prefixed f64 vector of any length up to `max`.
-    pub fn f64_vec(&mut self, max: usize, what: &str) -> Result<Vec<f64>, StateError> {
-        let n = self.u64(what)?;
-        if n > max as u64 || n.saturating_mul(8) > (self.data.len() - self.pos) as u64 {
-            return Err(StateError(format!(
-                "FMU state is corrupted: {what} claims {n} values"
-            )));
-        }
-        (0..n).map(|_| self.f64(what)).collect()
-    }
-    /// Read a length-prefixed string.
-    pub fn str(&mut self, what: &str) -> Result<&'a str, StateError> {
+    fn str(&mut self, what: &str) -> Result<&'a str, StateError> {
         let n = self.u32(what)? as usize;
         let b = self.take(n, what)?;
         std::str::from_utf8(b)
             .map_err(|_| StateError(format!("FMU state is corrupted: {what} is not UTF-8")))
     }
-    /// Read length-prefixed raw bytes.
-    pub fn bytes(&mut self, what: &str) -> Result<&'a [u8], StateError> {
+    fn bytes(&mut self, what: &str) -> Result<&'a [u8], StateError> {
         let n = self.u64(what)?;
+        // A corrupt length is caught here, before anything is allocated.
         let n = usize::try_from(n)
             .map_err(|_| StateError(format!("FMU state is corrupted: {what} length {n}")))?;
         self.take(n, what)
     }
-    /// Whether everything was read.
-    pub fn finish(&self, what: &str) -> Result<(), StateError> {
+    fn finish(&self, what: &str) -> Result<(), StateError> {
         if self.pos == self.data.len() {
             Ok(())
         } else {
@@ -214,9 +126,36 @@ impl<'a> StateReader<'a> {
     }
 }
 
+/// Encode a payload (postcard: deterministic, f64 as exact IEEE bits, lengths as
+/// varints).
+pub fn encode<T: Serialize>(payload: &T) -> Vec<u8> {
+    // Serializing plain data into a Vec cannot fail: postcard errors only on a full
+    // fixed buffer or on types it cannot represent (none in a state).
+    postcard::to_allocvec(payload).expect("postcard encodes plain data into a Vec")
+}
+
+/// Decode a payload written by [`encode`]; every byte must be used. Memory stays bounded
+/// by the payload size: a sequence whose claimed length exceeds the bytes left is not
+/// preallocated (postcard gives serde no size hint then), so a corrupt length fails at
+/// the end of the data instead of allocating.
+pub fn decode<T: DeserializeOwned>(payload: &[u8]) -> Result<T, StateError> {
+    let (value, rest) = postcard::take_from_bytes(payload).map_err(|e| {
+        StateError(format!(
+            "FMU state is corrupted: the payload does not decode ({e})"
+        ))
+    })?;
+    if !rest.is_empty() {
+        return Err(StateError(format!(
+            "FMU state is corrupted: {} unexpected bytes after the payload",
+            rest.len()
+        )));
+    }
+    Ok(value)
+}
+
 /// Wrap a model payload in the envelope.
 pub fn seal(model_identifier: &str, guid: &str, model_version: u32, payload: &[u8]) -> Vec<u8> {
-    let mut w = StateWriter::new();
+    let mut w = Writer::default();
     w.buf.extend_from_slice(MAGIC);
     w.u32(LAYER_LAYOUT_VERSION);
     w.str(model_identifier);
@@ -225,7 +164,7 @@ pub fn seal(model_identifier: &str, guid: &str, model_version: u32, payload: &[u
     w.bytes(payload);
     let sum = fnv1a64(&w.buf);
     w.u64(sum);
-    w.into_inner()
+    w.buf
 }
 
 /// Check the envelope and return the payload.
@@ -245,7 +184,10 @@ pub fn open<'a>(
             "FMU state is truncated (no room for a checksum)".into(),
         ));
     }
-    let mut r = StateReader::new(&data[MAGIC.len()..]);
+    let mut r = Reader {
+        data: &data[MAGIC.len()..],
+        pos: 0,
+    };
     let layout = r.u32("layout version")?;
     if layout != LAYER_LAYOUT_VERSION {
         return Err(StateError(format!(
@@ -286,27 +228,52 @@ pub fn open<'a>(
 mod tests {
     use super::*;
 
+    #[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+    struct Sample {
+        a: f64,
+        v: Vec<f64>,
+        s: String,
+        b: bool,
+    }
+
+    fn sample_value() -> Sample {
+        Sample {
+            a: 1.5,
+            v: vec![1.0, -2.0, f64::MIN_POSITIVE],
+            s: "héllo".into(),
+            b: true,
+        }
+    }
+
     fn sample() -> Vec<u8> {
-        let mut w = StateWriter::new();
-        w.f64(1.5);
-        w.f64s(&[1.0, -2.0, f64::MIN_POSITIVE]);
-        w.str("héllo");
-        w.bool(true);
-        seal("M", "{g}", 3, &w.into_inner())
+        seal("M", "{g}", 3, &encode(&sample_value()))
     }
 
     #[test]
     fn round_trip() {
         let data = sample();
         let p = open(&data, "M", "{g}", 3).unwrap();
-        let mut r = StateReader::new(p);
-        assert_eq!(r.f64("a").unwrap(), 1.5);
-        let mut v = [0.0; 3];
-        r.f64s_into(&mut v, "v").unwrap();
-        assert_eq!(v, [1.0, -2.0, f64::MIN_POSITIVE]);
-        assert_eq!(r.str("s").unwrap(), "héllo");
-        assert!(r.bool("b").unwrap());
-        r.finish("all").unwrap();
+        assert_eq!(decode::<Sample>(p).unwrap(), sample_value());
+    }
+
+    #[test]
+    fn payloads_with_extra_or_missing_bytes_or_huge_lengths_are_errors() {
+        let p = encode(&sample_value());
+        let mut longer = p.clone();
+        longer.push(0);
+        assert!(
+            decode::<Sample>(&longer)
+                .unwrap_err()
+                .0
+                .contains("unexpected bytes")
+        );
+        for n in 0..p.len() {
+            assert!(decode::<Sample>(&p[..n]).is_err(), "truncated at {n}");
+        }
+        // A claimed length of u64::MAX / 2 values: refused without allocating.
+        let mut huge = vec![0u8; 8];
+        huge.extend_from_slice(&[0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0x3f]);
+        assert!(decode::<Sample>(&huge).is_err());
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! Typed storage of all variable values, indexed by value reference, allocated once per
 //! instance from the variable table.
 
-use crate::state_io::{StateError, StateReader, StateWriter};
+use serde::{Deserialize, Serialize};
+
+use crate::state_io::StateError;
 use crate::variables::{ModelInfo, Start, VarType};
 
 /// The current value of every variable. Slots of other types at a value reference are
@@ -71,40 +73,65 @@ impl Values {
         self.integer[vr as usize] = x;
     }
 
-    /// Write the values of the table's variables (only each variable's own type slot).
-    pub fn serialize(&self, info: &ModelInfo, w: &mut StateWriter) {
-        w.u32(info.variables.len() as u32);
-        for (i, var) in info.variables.iter().enumerate() {
-            match var.ty {
-                VarType::Real => w.f64(self.real[i]),
-                VarType::Integer | VarType::Enumeration => w.i32(self.integer[i]),
-                VarType::Boolean => w.bool(self.boolean[i]),
-                VarType::String => w.str(&self.string[i]),
-            }
-        }
+    /// The values of the table's variables (each variable's own type slot), for a
+    /// serialized FMU state.
+    pub fn saved(&self, info: &ModelInfo) -> Vec<SavedValue> {
+        info.variables
+            .iter()
+            .enumerate()
+            .map(|(i, var)| match var.ty {
+                VarType::Real => SavedValue::Real(self.real[i]),
+                VarType::Integer | VarType::Enumeration => SavedValue::Integer(self.integer[i]),
+                VarType::Boolean => SavedValue::Boolean(self.boolean[i]),
+                VarType::String => SavedValue::String(self.string[i].clone()),
+            })
+            .collect()
     }
 
-    /// Read back what [`Values::serialize`] wrote into `self`.
-    pub fn deserialize(
+    /// Put back what [`Values::saved`] returned; the count and every type must match the
+    /// table.
+    pub fn restore_saved(
         &mut self,
         info: &ModelInfo,
-        r: &mut StateReader<'_>,
+        saved: Vec<SavedValue>,
     ) -> Result<(), StateError> {
-        let n = r.u32("variable count")?;
-        if n as usize != info.variables.len() {
+        if saved.len() != info.variables.len() {
             return Err(StateError(format!(
-                "FMU state holds {n} variables, this FMU has {}",
+                "FMU state holds {} variables, this FMU has {}",
+                saved.len(),
                 info.variables.len()
             )));
         }
-        for (i, var) in info.variables.iter().enumerate() {
-            match var.ty {
-                VarType::Real => self.real[i] = r.f64(var.name)?,
-                VarType::Integer | VarType::Enumeration => self.integer[i] = r.i32(var.name)?,
-                VarType::Boolean => self.boolean[i] = r.bool(var.name)?,
-                VarType::String => self.string[i] = r.str(var.name)?.to_string(),
+        for (i, (var, x)) in info.variables.iter().zip(saved).enumerate() {
+            match (var.ty, x) {
+                (VarType::Real, SavedValue::Real(x)) => self.real[i] = x,
+                (VarType::Integer | VarType::Enumeration, SavedValue::Integer(x)) => {
+                    self.integer[i] = x
+                }
+                (VarType::Boolean, SavedValue::Boolean(x)) => self.boolean[i] = x,
+                (VarType::String, SavedValue::String(x)) => self.string[i] = x,
+                _ => {
+                    return Err(StateError(format!(
+                        "FMU state is corrupted: the value of '{}' is not of type {}",
+                        var.name,
+                        var.ty.xml_name()
+                    )));
+                }
             }
         }
         Ok(())
     }
+}
+
+/// One variable's value in a serialized FMU state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SavedValue {
+    /// A Real.
+    Real(f64),
+    /// An Integer or Enumeration.
+    Integer(i32),
+    /// A Boolean.
+    Boolean(bool),
+    /// A String.
+    String(String),
 }

@@ -6,8 +6,8 @@ use std::ptr;
 
 use fmi2_slave::ffi::*;
 use fmi2_slave::{
-    Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Resources, Start, StateError,
-    StateReader, StateWriter, StepError, Values, Variability, Variable, api, guid,
+    Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Resources, Start, StepError,
+    Values, Variability, Variable, api, guid,
 };
 use fmi2_testkit::Recorder;
 
@@ -64,6 +64,7 @@ struct Integrator {
 
 impl Model for Integrator {
     const STATE_VERSION: u32 = 1;
+    type State = (f64, i32);
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -109,24 +110,21 @@ impl Model for Integrator {
         ctx.logger.trace(|| "stepped".into());
         Ok(())
     }
-    fn serialize(&self, w: &mut StateWriter) {
-        w.f64(self.x);
-        w.i32(self.steps);
+    fn save_state(&self) -> (f64, i32) {
+        (self.x, self.steps)
     }
-    fn deserialize(
+    fn restore_state(
         &mut self,
-        r: &mut StateReader<'_>,
+        (x, steps): (f64, i32),
         v: &Values,
         _c: &Context<'_>,
-    ) -> Result<(), StateError> {
+    ) -> Result<(), String> {
         // Like the real models: the restored parameters must make a valid model.
         if v.b(FLAG) && v.i(N) > 50 {
-            return Err(StateError(
-                "FMU state does not fit: n > 50 with flag".into(),
-            ));
+            return Err("n > 50 with flag".into());
         }
-        self.x = r.f64("x")?;
-        self.steps = r.i32("steps")?;
+        self.x = x;
+        self.steps = steps;
         Ok(())
     }
 }

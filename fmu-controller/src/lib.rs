@@ -7,8 +7,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use fmi2_slave::{
-    Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Resources, Start, StateError,
-    StateReader, StateWriter, StepError, Unit, Values, Variability, Variable,
+    Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Resources, Start, StepError,
+    Unit, Values, Variability, Variable,
 };
 use prc::constraints::{Limits, QpStatus};
 use prc::controller::{
@@ -19,6 +19,7 @@ use prc::discretize::DiscreteModel;
 use prc::model::TfModel;
 use prc::realization::ccf16;
 use prc::trajectory::pick_and_place;
+use serde::{Deserialize, Serialize};
 
 /// Value references (stable; new variables are appended).
 pub mod vr {
@@ -549,8 +550,23 @@ impl Running {
     }
 }
 
+/// The controller's part of a serialized FMU state: the run-time state only; the design
+/// is re-derived from the restored parameters (or reused when they are unchanged).
+#[derive(Serialize, Deserialize)]
+pub struct SavedRun {
+    ctrl: ControllerState,
+    /// The reference used at the current sample.
+    r: [f64; 2],
+    in_fallback: bool,
+    /// The design's r(0) (the external reference at initialization).
+    r0: [f64; 2],
+}
+
 impl Model for PrcController {
-    const STATE_VERSION: u32 = 1;
+    /// 2: the payload is the postcard encoding of `Option<SavedRun>`.
+    const STATE_VERSION: u32 = 2;
+    /// `None` before the first initialization.
+    type State = Option<SavedRun>;
 
     fn info() -> &'static ModelInfo {
         &INFO
@@ -692,86 +708,46 @@ impl Model for PrcController {
         Ok(())
     }
 
-    fn serialize(&self, w: &mut StateWriter) {
-        w.bool(self.running.is_some());
-        let Some(run) = &self.running else {
-            return;
-        };
-        let s = run.ctrl.state();
-        w.u64(s.sample);
-        w.f64s(&s.z_hat);
-        w.f64s(&s.u);
-        w.f64s(&s.u_prev);
-        w.f64s(&s.mu);
-        w.i32(s.qp_status.code());
-        w.f64(run.r[0]);
-        w.f64(run.r[1]);
-        w.bool(run.in_fallback);
-        w.f64(run.key.r0[0]);
-        w.f64(run.key.r0[1]);
+    fn save_state(&self) -> Option<SavedRun> {
+        self.running.as_ref().map(|run| SavedRun {
+            ctrl: run.ctrl.state(),
+            r: run.r,
+            in_fallback: run.in_fallback,
+            r0: run.key.r0,
+        })
     }
 
-    fn deserialize(
+    fn restore_state(
         &mut self,
-        r: &mut StateReader<'_>,
+        saved: Option<SavedRun>,
         v: &Values,
         _ctx: &Context<'_>,
-    ) -> Result<(), StateError> {
-        if !r.bool("initialized")? {
+    ) -> Result<(), String> {
+        let Some(saved) = saved else {
             self.running = None;
             return Ok(());
-        }
-        const MAX: usize = 1 << 20;
-        let sample = r.u64("sample")?;
-        let z_hat = r.f64_vec(MAX, "z_hat")?;
-        let u = r.f64_vec(MAX, "u")?;
-        let u_prev = r.f64_vec(MAX, "u_prev")?;
-        let mu = r.f64_vec(MAX, "mu")?;
-        let qp_status = match r.i32("qp_status")? {
-            0 => QpStatus::Unconstrained,
-            1 => QpStatus::Solved,
-            2 => QpStatus::Fallback,
-            x => {
-                return Err(StateError(format!(
-                    "FMU state is corrupted: qp_status = {x}"
-                )));
-            }
         };
-        let ref_now = [r.f64("r1")?, r.f64("r2")?];
-        let in_fallback = r.bool("fallback flag")?;
-        let r0 = [r.f64("r0_1")?, r.f64("r0_2")?];
         let source = if v.i(REFERENCE_SOURCE) == 0 {
             ReferenceSource::Builtin
         } else {
             ReferenceSource::External
         };
         let key = DesignKey {
-            config: config_from(v)
-                .map_err(|e| StateError(format!("FMU state does not fit: {e}")))?,
+            config: config_from(v)?,
             model_file: v.s(MODEL_FILE).to_string(),
-            r0,
+            r0: saved.r0,
         };
         // Reuse the design when the saved parameters are the current ones, else redo it.
         let mut running = match &self.running {
             Some(run) if run.key == key && run.source == source => run.clone(),
-            _ => self
-                .design(&key, source)
-                .map_err(|e| StateError(format!("FMU state does not fit: {e}")))?,
-        };
-        let state = ControllerState {
-            sample,
-            z_hat,
-            u,
-            u_prev,
-            mu,
-            qp_status,
+            _ => self.design(&key, source)?,
         };
         running
             .ctrl
-            .restore(&state)
-            .map_err(|e| StateError(format!("FMU state does not fit: {e}")))?;
-        running.r = ref_now;
-        running.in_fallback = in_fallback;
+            .restore(&saved.ctrl)
+            .map_err(|e| e.to_string())?;
+        running.r = saved.r;
+        running.in_fallback = saved.in_fallback;
         self.running = Some(running);
         Ok(())
     }
@@ -791,7 +767,15 @@ mod tests {
     #[test]
     fn committed_model_description_and_readme_table_match_this_table() {
         let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-        fmi2_slave::files::check_committed_files::<PrcController>(root).unwrap();
+        fmi2_slave::files::check_committed_files::<PrcController>(
+            &fmi2_slave::files::CommittedFiles {
+                model_description: &root.join("modelDescription/PrcController.xml"),
+                markdown: Some(&root.join("README.md")),
+                bless: std::env::var_os("PRC_FMU_BLESS").is_some(),
+                regenerate: "PRC_FMU_BLESS=1 cargo test --release",
+            },
+        )
+        .unwrap();
     }
 
     #[test]

@@ -5,11 +5,11 @@
 use std::sync::Arc;
 
 use fmi2_slave::{
-    Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Start, StateError,
-    StateReader, StateWriter, StepError, Unit, Values, Variability, Variable,
+    Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Start, StepError, Unit,
+    Values, Variability, Variable,
 };
 use prc::model::TfModel;
-use prc::plant::{DelayEntry, NO_SATURATION, Plant, PlantParams, PlantState};
+use prc::plant::{NO_SATURATION, Plant, PlantParams, PlantState};
 use prc::realization::{BlockStateSpace, ccf16};
 
 /// Value references (stable; new variables are appended).
@@ -166,8 +166,11 @@ impl ArmPlant {
 }
 
 impl Model for ArmPlant {
-    /// 2: freq_scale and the saturation levels in the payload.
-    const STATE_VERSION: u32 = 2;
+    /// 2: freq_scale and the saturation levels in the payload; 3: the payload is the
+    /// postcard encoding of `Option<PlantState>`.
+    const STATE_VERSION: u32 = 3;
+    /// `None` before the first initialization.
+    type State = Option<PlantState>;
 
     fn info() -> &'static ModelInfo {
         &INFO
@@ -223,112 +226,25 @@ impl Model for ArmPlant {
         Ok(())
     }
 
-    fn serialize(&self, w: &mut StateWriter) {
-        w.bool(self.plant.is_some());
-        let Some(plant) = &self.plant else {
-            return;
-        };
-        let s = plant.state();
-        w.f64s(&s.x);
-        w.f64s(&s.y);
-        w.f64s(&s.gain);
-        w.f64(s.dead_time);
-        w.f64(s.noise_std);
-        w.f64(s.freq_scale);
-        w.f64s(&s.u_sat);
-        w.u64(s.history.len() as u64);
-        for e in &s.history {
-            w.f64(e.base);
-            w.u64(e.count);
-            w.f64(e.count_h);
-            w.f64s(&e.value);
-        }
-        for r in s.rng {
-            w.u64(r);
-        }
-        w.bool(s.spare_normal.is_some());
-        w.f64(s.spare_normal.unwrap_or(0.0));
-        w.u64(s.cache_keys.len() as u64);
-        for k in &s.cache_keys {
-            w.bool(k.is_some());
-            w.f64(k.unwrap_or(0.0));
-        }
-        w.u64(s.cache_next as u64);
+    fn save_state(&self) -> Option<PlantState> {
+        self.plant.as_ref().map(Plant::state)
     }
 
-    fn deserialize(
+    fn restore_state(
         &mut self,
-        r: &mut StateReader<'_>,
+        state: Option<PlantState>,
         v: &Values,
         _ctx: &Context<'_>,
-    ) -> Result<(), StateError> {
-        if !r.bool("initialized")? {
+    ) -> Result<(), String> {
+        let Some(state) = state else {
             self.plant = None;
             return Ok(());
-        }
-        const MAX: usize = 1 << 20;
-        let x = r.f64_vec(MAX, "x")?;
-        let y = r.f64_vec(MAX, "y")?;
-        let gain = r.f64_vec(MAX, "gain")?;
-        let dead_time = r.f64("dead_time")?;
-        let noise_std = r.f64("noise_std")?;
-        let freq_scale = r.f64("freq_scale")?;
-        let u_sat = r.f64_vec(MAX, "u_sat")?;
-        let n = r.u64("delay line length")?;
-        if n > MAX as u64 {
-            return Err(StateError(format!(
-                "FMU state is corrupted: delay line of {n} entries"
-            )));
-        }
-        let mut history = Vec::with_capacity(n as usize);
-        for _ in 0..n {
-            history.push(DelayEntry {
-                base: r.f64("delay base")?,
-                count: r.u64("delay count")?,
-                count_h: r.f64("delay step")?,
-                value: r.f64_vec(MAX, "delay value")?,
-            });
-        }
-        let mut rng = [0u64; 4];
-        for s in &mut rng {
-            *s = r.u64("noise generator")?;
-        }
-        let has_spare = r.bool("spare flag")?;
-        let spare = r.f64("spare")?;
-        let nk = r.u64("cache size")?;
-        if nk > 64 {
-            return Err(StateError(format!(
-                "FMU state is corrupted: {nk} cache keys"
-            )));
-        }
-        let mut cache_keys = Vec::with_capacity(nk as usize);
-        for _ in 0..nk {
-            let has = r.bool("cache key flag")?;
-            let k = r.f64("cache key")?;
-            cache_keys.push(has.then_some(k));
-        }
-        let cache_next = r.u64("cache next")? as usize;
-        let state = PlantState {
-            x,
-            y,
-            gain,
-            dead_time,
-            noise_std,
-            freq_scale,
-            u_sat,
-            history,
-            rng,
-            spare_normal: has_spare.then_some(spare),
-            cache_keys,
-            cache_next,
         };
         // A plant of this model from the restored parameters, then the saved state on top
         // (restore validates it).
-        let mut plant = Plant::new(&self.model, &Self::params(v), &[0.0; 2])
-            .map_err(|e| StateError(format!("FMU state does not fit: {e}")))?;
-        plant
-            .restore(&state)
-            .map_err(|e| StateError(format!("FMU state does not fit: {e}")))?;
+        let mut plant =
+            Plant::new(&self.model, &Self::params(v), &[0.0; 2]).map_err(|e| e.to_string())?;
+        plant.restore(&state).map_err(|e| e.to_string())?;
         self.plant = Some(plant);
         Ok(())
     }
@@ -348,6 +264,12 @@ mod tests {
     #[test]
     fn committed_model_description_and_readme_table_match_this_table() {
         let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-        fmi2_slave::files::check_committed_files::<ArmPlant>(root).unwrap();
+        fmi2_slave::files::check_committed_files::<ArmPlant>(&fmi2_slave::files::CommittedFiles {
+            model_description: &root.join("modelDescription/ArmPlant.xml"),
+            markdown: Some(&root.join("README.md")),
+            bless: std::env::var_os("PRC_FMU_BLESS").is_some(),
+            regenerate: "PRC_FMU_BLESS=1 cargo test --release",
+        })
+        .unwrap();
     }
 }

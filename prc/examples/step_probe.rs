@@ -82,7 +82,7 @@ fn main() {
             }
         }
         if hash {
-            plant.state().x.iter().for_each(|&v| fnv(v));
+            plant.state().x().iter().for_each(|&v| fnv(v));
             println!("{case}: hash {h:016x}");
         }
         return;

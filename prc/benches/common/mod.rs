@@ -243,9 +243,9 @@ impl NaiveController {
     }
 
     pub fn restore(&mut self, s: &ControllerState) {
-        self.z = DVector::from_column_slice(&s.z_hat);
-        self.u = DVector::from_column_slice(&s.u);
-        self.u_prev = DVector::from_column_slice(&s.u_prev);
+        self.z = DVector::from_column_slice(s.z_hat());
+        self.u = DVector::from_column_slice(s.u());
+        self.u_prev = DVector::from_column_slice(s.u_prev());
     }
 
     pub fn step(&mut self, y: &[f64], r: &[f64]) {

@@ -111,17 +111,32 @@ pub struct StepResult {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerState {
     /// k.
-    pub sample: u64,
+    sample: u64,
     /// ẑ(k).
-    pub z_hat: Vec<f64>,
+    z_hat: Vec<f64>,
     /// u(k).
-    pub u: Vec<f64>,
+    u: Vec<f64>,
     /// u(k−1).
-    pub u_prev: Vec<f64>,
+    u_prev: Vec<f64>,
     /// µ̂(k).
-    pub mu: Vec<f64>,
+    mu: Vec<f64>,
     /// Status of the move u(k).
-    pub qp_status: QpStatus,
+    qp_status: QpStatus,
+}
+
+impl ControllerState {
+    /// ẑ(k).
+    pub fn z_hat(&self) -> &[f64] {
+        &self.z_hat
+    }
+    /// u(k).
+    pub fn u(&self) -> &[f64] {
+        &self.u
+    }
+    /// u(k−1).
+    pub fn u_prev(&self) -> &[f64] {
+        &self.u_prev
+    }
 }
 
 /// Structured form of Ad for the fast observer step.

@@ -119,46 +119,56 @@ pub enum PlantError {
 /// Its age (time since that step began) is `base + count·count_h`: counting equal
 /// steps instead of summing them keeps `dead_time − age` free of accumulated rounding.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DelayEntry {
+struct DelayEntry {
     /// Age accumulated over earlier runs of steps of other lengths [s].
-    pub base: f64,
+    base: f64,
     /// Number of steps of length `count_h` since then.
-    pub count: u64,
+    count: u64,
     /// The step length counted by `count` [s].
-    pub count_h: f64,
+    count_h: f64,
     /// gain_j · u_j, one per input.
-    pub value: Vec<f64>,
+    value: Vec<f64>,
 }
 
-/// A plain-data snapshot of everything that determines the plant's future.
+/// A plain-data snapshot of everything that determines the plant's future, from
+/// [`Plant::state`] for [`Plant::restore`]; serializable (serde) for FMU states. Its
+/// fields are the plant's internals (delay line, generator, cache keys) and stay private.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlantState {
     /// Model states, blocks concatenated in model order.
-    pub x: Vec<f64>,
+    x: Vec<f64>,
     /// The current (measured) outputs.
-    pub y: Vec<f64>,
+    y: Vec<f64>,
     /// Input gains in force.
-    pub gain: Vec<f64>,
+    gain: Vec<f64>,
     /// Dead time in force [s].
-    pub dead_time: f64,
+    dead_time: f64,
     /// Noise standard deviation in force.
-    pub noise_std: f64,
+    noise_std: f64,
     /// Frequency scale of the model the state belongs to.
-    pub freq_scale: f64,
+    freq_scale: f64,
     /// Saturation levels in force, one per input (∞ = none).
-    pub u_sat: Vec<f64>,
+    u_sat: Vec<f64>,
     /// The delay line, oldest first; the first entry is in force now.
-    pub history: Vec<DelayEntry>,
+    history: Vec<DelayEntry>,
     /// xoshiro256++ state of the noise generator.
-    pub rng: [u64; 4],
+    rng: [u64; 4],
     /// Second Box–Muller sample not yet used.
-    pub spare_normal: Option<f64>,
+    spare_normal: Option<f64>,
     /// Sub-step lengths held in the ZOH cache, per slot (`None` = empty); restoring
     /// them keeps a continuation bit-identical even where a lookup matched a
     /// length only within the tolerance.
-    pub cache_keys: Vec<Option<f64>>,
+    cache_keys: Vec<Option<f64>>,
     /// Next cache slot to be replaced.
-    pub cache_next: usize,
+    cache_next: usize,
+}
+
+impl PlantState {
+    /// The model states, blocks concatenated in model order (the rest of the snapshot is
+    /// the plant's internals).
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
 }
 
 /// Layout of one SISO block inside the flat state vector.

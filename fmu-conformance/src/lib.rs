@@ -17,6 +17,9 @@ use std::ptr;
 
 pub use fmi2_testkit::*;
 
+pub mod fsm;
+pub use fsm::{F, St};
+
 /// `fmi2OK`.
 pub const OK: fmi2Status = fmi2Status::fmi2OK;
 /// `fmi2Error`.

@@ -2,12 +2,9 @@
 //! way a careless or hostile host would, and checks the returned status, the logged
 //! reason and that the process (and the instance, where it should) survives.
 //!
-//! The "illegal in this state" cases are generated from the FMI 2.0 co-simulation state
-//! machine (FMI 2.0.4 §4.2.4, the table of which functions may be called in which
-//! state), written out here independently of `fmi2-slave/src/fsm.rs`. Of its states these
-//! FMUs reach Instantiated, InitializationMode, StepComplete, Terminated and Error;
-//! StepInProgress, StepFailed and StepCanceled are never entered (steps are synchronous
-//! and never return fmi2Discard or fmi2Pending), Fatal is never returned.
+//! The "illegal in this state" cases are generated from the FMI 2.0 co-simulation
+//! calling-sequence table of `fmu_conformance::fsm` (FMI 2.0.4 §4.2.4, written out
+//! independently of `fmi2-slave/src/fsm.rs`).
 //!
 //! A custom harness (`harness = false`) so the summary line `N cases, N passed` is printed
 //! by `cargo test` without `--nocapture`.
@@ -49,140 +46,7 @@ macro_rules! ensure {
     };
 }
 
-/// The reachable states of the FMI 2.0 co-simulation state machine.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum St {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    Terminated,
-    Error,
-}
-
-impl St {
-    const ALL: [St; 5] = [
-        St::Instantiated,
-        St::InitializationMode,
-        St::StepComplete,
-        St::Terminated,
-        St::Error,
-    ];
-    fn name(self) -> &'static str {
-        match self {
-            St::Instantiated => "Instantiated",
-            St::InitializationMode => "InitializationMode",
-            St::StepComplete => "StepComplete",
-            St::Terminated => "Terminated",
-            St::Error => "Error",
-        }
-    }
-}
-
-/// Every function that takes a component (fmi2Instantiate and fmi2FreeInstance apart).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum F {
-    SetDebugLogging,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFMUstate,
-    SetFMUstate,
-    FreeFMUstate,
-    SerializedFMUstateSize,
-    SerializeFMUstate,
-    DeSerializeFMUstate,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
-}
-
 use F::*;
-
-const FUNCTIONS: [F; 30] = [
-    SetDebugLogging,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFMUstate,
-    SetFMUstate,
-    FreeFMUstate,
-    SerializedFMUstateSize,
-    SerializeFMUstate,
-    DeSerializeFMUstate,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
-];
-
-impl F {
-    fn name(self) -> String {
-        format!("fmi2{self:?}")
-    }
-
-    /// FMI 2.0.4 §4.2.4, the co-simulation calling-sequence table (columns of the states
-    /// these FMUs reach).
-    fn legal(self, s: St) -> bool {
-        use St::*;
-        match self {
-            SetDebugLogging
-            | Reset
-            | GetFMUstate
-            | SetFMUstate
-            | FreeFMUstate
-            | SerializedFMUstateSize
-            | SerializeFMUstate
-            | DeSerializeFMUstate => true,
-            SetupExperiment | EnterInitializationMode => s == Instantiated,
-            ExitInitializationMode => s == InitializationMode,
-            Terminate | DoStep => s == StepComplete,
-            GetReal | GetInteger | GetBoolean | GetString | GetDirectionalDerivative => {
-                s != Instantiated
-            }
-            SetReal | SetInteger | SetBoolean | SetString | SetRealInputDerivatives => {
-                matches!(s, Instantiated | InitializationMode | StepComplete)
-            }
-            GetRealOutputDerivatives => matches!(s, StepComplete | Terminated | Error),
-            CancelStep => false, // StepInProgress only
-            GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => {
-                matches!(s, StepComplete | Terminated)
-            }
-        }
-    }
-}
 
 /// A variable of `ty` to use in calls (the first one; else any variable).
 fn some_vr(md: &ModelDescription, ty: Ty, causality: Option<&str>) -> u32 {
@@ -481,7 +345,7 @@ fn cases() -> Vec<Case> {
         );
 
         // ---- NULL component -------------------------------------------------------
-        for f in FUNCTIONS {
+        for f in F::all() {
             add(
                 format!("{id}: {} with a NULL component is fmi2Error", f.name()),
                 Box::new(move |ctx| {
@@ -510,7 +374,7 @@ fn cases() -> Vec<Case> {
                 let other = ctx.fmu(other_of(w));
                 let foreign = drive(other, St::StepComplete)?;
                 let aux = Aux::new(fmu)?;
-                for f in FUNCTIONS {
+                for f in F::all() {
                     let s = call(fmu, foreign.c, f, aux.state, &aux.bytes);
                     ensure!(s == ERR, "{} returned {s:?}", f.name());
                 }
@@ -743,7 +607,7 @@ fn cases() -> Vec<Case> {
 
         // ---- the state machine ----------------------------------------------------
         for s in St::ALL {
-            for f in FUNCTIONS {
+            for f in F::all() {
                 let legal = f.legal(s);
                 let name = if legal {
                     format!("{id}: {} is legal in {}", f.name(), s.name())

@@ -107,16 +107,6 @@ fn op() -> impl Strategy<Value = Op> {
     ]
 }
 
-/// States of the FMI 2.0 CS state machine these FMUs enter.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum St {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    Terminated,
-    Error,
-}
-
 /// A value as the reference model knows it.
 #[derive(Clone, Debug, PartialEq)]
 enum Val {
@@ -327,8 +317,9 @@ impl<'a> Runner<'a> {
         self.check_log(fname, got)
     }
 
-    fn legal(&self, states: &[St]) -> bool {
-        states.contains(&self.model.state)
+    /// Whether `f` is legal in the current state (the calling-sequence table).
+    fn legal(&self, f: F) -> bool {
+        f.legal(self.model.state)
     }
 
     fn ts(&self) -> f64 {
@@ -367,7 +358,7 @@ impl<'a> Runner<'a> {
                 count(1);
                 let valid =
                     start_t.is_finite() && stop_t.is_none_or(|x| x.is_finite() && x >= start_t);
-                let want = if self.legal(&[Instantiated]) && valid {
+                let want = if self.legal(F::SetupExperiment) && valid {
                     OK
                 } else {
                     ERR
@@ -382,7 +373,11 @@ impl<'a> Runner<'a> {
             Op::Enter => {
                 let s = self.inst.enter();
                 count(1);
-                let want = if self.legal(&[Instantiated]) { OK } else { ERR };
+                let want = if self.legal(F::EnterInitializationMode) {
+                    OK
+                } else {
+                    ERR
+                };
                 self.expect("fmi2EnterInitializationMode", s, want)?;
                 if s == OK {
                     self.model.state = InitializationMode;
@@ -392,7 +387,7 @@ impl<'a> Runner<'a> {
             Op::Exit => {
                 let s = self.inst.exit();
                 count(1);
-                if !self.legal(&[InitializationMode]) {
+                if !self.legal(F::ExitInitializationMode) {
                     self.expect("fmi2ExitInitializationMode", s, ERR)?;
                 } else if !self.model.suspect {
                     self.expect("fmi2ExitInitializationMode", s, OK)?;
@@ -400,7 +395,7 @@ impl<'a> Runner<'a> {
                     status_ok_or_err(s)?;
                     self.check_log("fmi2ExitInitializationMode", s)?;
                 }
-                if self.legal(&[InitializationMode]) {
+                if self.legal(F::ExitInitializationMode) {
                     self.model.state = if s == OK { StepComplete } else { Error };
                     stat(if s == OK { 1 } else { 2 });
                 }
@@ -408,7 +403,7 @@ impl<'a> Runner<'a> {
             Op::Terminate => {
                 let s = self.inst.terminate();
                 count(1);
-                let want = if self.legal(&[StepComplete]) { OK } else { ERR };
+                let want = if self.legal(F::Terminate) { OK } else { ERR };
                 self.expect("fmi2Terminate", s, want)?;
                 if s == OK {
                     self.model.state = Terminated;
@@ -511,7 +506,7 @@ impl<'a> Runner<'a> {
                     "fmi2Get{}",
                     ["Real", "Integer", "Boolean", "String"][*t as usize % 4]
                 );
-                let legal = self.legal(&[InitializationMode, StepComplete, Terminated, Error]);
+                let legal = self.legal(F::GetReal);
                 let bad_vr = vrs.iter().any(|&vr| {
                     md.variables
                         .iter()
@@ -590,7 +585,7 @@ impl<'a> Runner<'a> {
                         n >= 1.0 && (r - n).abs() <= 1e-9 * r && n <= 1e5
                     }
                 };
-                let recs = if !self.legal(&[StepComplete]) || !valid_args || !model_ok {
+                let recs = if !self.legal(F::DoStep) || !valid_args || !model_ok {
                     self.expect("fmi2DoStep", s, ERR)?
                 } else if !self.model.suspect {
                     self.expect("fmi2DoStep", s, OK)?
@@ -722,9 +717,7 @@ impl<'a> Runner<'a> {
                 // SAFETY: valid out pointer.
                 let s = unsafe { (self.fmu.lib.fmi2GetRealStatus)(self.inst.c, kind, &mut r) };
                 count(1);
-                let want = if self.legal(&[StepComplete, Terminated])
-                    && kind == FMI2_LAST_SUCCESSFUL_TIME
-                {
+                let want = if self.legal(F::GetRealStatus) && kind == FMI2_LAST_SUCCESSFUL_TIME {
                     OK
                 } else {
                     ERR
@@ -776,9 +769,8 @@ impl<'a> Runner<'a> {
         vrs: &[u32],
         vals: &[Val],
     ) -> Result<(), String> {
-        use St::*;
         let md = &self.fmu.md;
-        let legal = self.legal(&[Instantiated, InitializationMode, StepComplete]);
+        let legal = self.legal(F::SetReal);
         let refusal = vrs
             .iter()
             .zip(vals)

@@ -5,11 +5,13 @@
 //!   descriptions with located messages, and the run of one FMU without a file;
 //! - [`schedule`]: the exchange order (direct feedthrough, algebraic loops);
 //! - [`master`]: the run through the FMI API; [`recording`]: what it records;
-//! - [`signal`]: CSV input signals; [`output`]: CSV results; [`plot`]: the PNG;
+//! - [`signal`]: CSV input signals; [`output`]: CSV results; [`plot`]: the PNG of a run,
+//!   drawn with [`chart`], the one chart model of the workspace (panels of series);
 //!   [`report`]: the tracking-error table; [`info`]: `cosim info`;
 //! - [`cli`]: the `run` command (also used by the project's tooling); [`logging`]: the
 //!   process logger.
 
+pub mod chart;
 pub mod cli;
 pub mod info;
 pub mod logging;

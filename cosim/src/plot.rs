@@ -13,9 +13,9 @@ use std::path::Path;
 use std::sync::Once;
 
 use anyhow::{Context, Result, anyhow};
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use crate::chart::{Panel, Series, Style, draw_panel};
 use crate::recording::Recording;
 use crate::report::last_period;
 use crate::system::{Node, System};
@@ -31,33 +31,27 @@ pub fn register_font() {
     });
 }
 
-const BLUE: RGBColor = RGBColor(31, 119, 180);
-const ORANGE: RGBColor = RGBColor(255, 127, 14);
-const RED: RGBColor = RGBColor(214, 39, 40);
-const GREEN: RGBColor = RGBColor(44, 160, 44);
-
-struct Series {
-    label: String,
-    color: RGBColor,
-    dashed: bool,
-    data: Vec<(f64, f64)>,
+/// The run plot as panels of the workspace's chart model ([`crate::chart`]): one column
+/// per tracking pair (output and reference, error, control) and an optional full-width
+/// bottom panel. Callers may change any panel (labels, a log axis, a zoom) before
+/// [`RunFigure::write`].
+#[derive(Clone, Debug)]
+pub struct RunFigure {
+    /// Figure title (system name and time span).
+    pub title: String,
+    /// Panels per column, top to bottom.
+    pub columns: Vec<Vec<Panel>>,
+    /// Full-width panel below the columns.
+    pub bottom: Option<Panel>,
 }
 
-struct Panel {
-    title: String,
-    ylabel: String,
-    series: Vec<Series>,
-}
-
-/// Draw the plot of `rec` into `path`. `period` is the report period (seconds).
-pub fn write_png(
+/// Builds the plot of `rec` (see the module docs). `period` is the report period (seconds).
+pub fn run_figure(
     sys: &System,
     rec: &Recording,
     period: Option<f64>,
     plot_all: bool,
-    path: &Path,
-) -> Result<()> {
-    register_font();
+) -> Result<RunFigure> {
     if rec.time.is_empty() {
         return Err(anyhow!("nothing was recorded"));
     }
@@ -81,14 +75,14 @@ pub fn write_png(
             .map(|u| format!(" [{u}]"))
             .unwrap_or_default()
     };
-    let series = |label: String, color, dashed, data| Series {
-        label,
-        color,
-        dashed,
-        data,
+    let panel = |title: String, ylabel: String, series: Vec<Series>| Panel {
+        title,
+        xlabel: "t [s]".into(),
+        ylabel,
+        series,
+        ..Panel::default()
     };
-
-    // (columns of panels, full-width bottom panel)
+    // Palette: 0 blue, 1 orange, 2 green, 3 red.
     let mut columns: Vec<Vec<Panel>> = Vec::new();
     let mut bottom: Option<Panel> = None;
     match sys.report.as_ref().filter(|r| !r.tracking.is_empty()) {
@@ -99,61 +93,61 @@ pub fn write_png(
                 let rf = data(t.reference);
                 let e: Vec<(f64, f64)> = y.iter().zip(&rf).map(|(a, b)| (a.0, a.1 - b.1)).collect();
                 let mut panels = vec![
-                    Panel {
-                        title: format!("{}: output and reference", t.label),
-                        ylabel: format!("{}{}", short(&sys.node_name(t.output)), unit(t.output)),
-                        series: vec![
-                            series(
+                    panel(
+                        format!("{}: output and reference", t.label),
+                        format!("{}{}", short(&sys.node_name(t.output)), unit(t.output)),
+                        vec![
+                            Series::new(
                                 format!("reference {}", sys.node_name(t.reference)),
-                                ORANGE,
-                                true,
+                                1,
+                                Style::Dashed,
                                 rf,
                             ),
-                            series(
+                            Series::new(
                                 format!("output {}", sys.node_name(t.output)),
-                                BLUE,
-                                false,
+                                0,
+                                Style::Thin,
                                 y,
                             ),
                         ],
-                    },
-                    Panel {
-                        title: format!("{}: tracking error", t.label),
-                        ylabel: format!("e{}", unit(t.output)),
-                        series: vec![series(
+                    ),
+                    panel(
+                        format!("{}: tracking error", t.label),
+                        format!("e{}", unit(t.output)),
+                        vec![Series::new(
                             format!(
                                 "e = {} − {}",
                                 short(&sys.node_name(t.output)),
                                 short(&sys.node_name(t.reference))
                             ),
-                            RED,
-                            false,
+                            3,
+                            Style::Thin,
                             e,
                         )],
-                    },
+                    ),
                 ];
                 if paired {
                     let u = r.controls[i];
-                    panels.push(Panel {
-                        title: format!("{}: control signal", t.label),
-                        ylabel: format!("{}{}", short(&sys.node_name(u)), unit(u)),
-                        series: vec![series(sys.node_name(u), GREEN, false, data(u))],
-                    });
+                    panels.push(panel(
+                        format!("{}: control signal", t.label),
+                        format!("{}{}", short(&sys.node_name(u)), unit(u)),
+                        vec![Series::new(sys.node_name(u), 2, Style::Thin, data(u))],
+                    ));
                 }
                 columns.push(panels);
             }
             if !paired && !r.controls.is_empty() {
-                let colors = [GREEN, BLUE, ORANGE, RED];
-                bottom = Some(Panel {
-                    title: "control signals".into(),
-                    ylabel: "u".into(),
-                    series: r
-                        .controls
+                bottom = Some(panel(
+                    "control signals".into(),
+                    "u".into(),
+                    r.controls
                         .iter()
                         .enumerate()
-                        .map(|(i, &u)| series(sys.node_name(u), colors[i % 4], false, data(u)))
+                        .map(|(i, &u)| {
+                            Series::new(sys.node_name(u), [2, 0, 1, 3][i % 4], Style::Thin, data(u))
+                        })
                         .collect(),
-                });
+                ));
             }
         }
         None => {
@@ -161,54 +155,77 @@ pub fn write_png(
                 .record
                 .iter()
                 .take(12)
-                .map(|&n| Panel {
-                    title: sys.node_name(n),
-                    ylabel: format!("{}{}", short(&sys.node_name(n)), unit(n)),
-                    series: vec![series(sys.node_name(n), BLUE, false, data(n))],
+                .map(|&n| {
+                    panel(
+                        sys.node_name(n),
+                        format!("{}{}", short(&sys.node_name(n)), unit(n)),
+                        vec![Series::new(sys.node_name(n), 0, Style::Thin, data(n))],
+                    )
                 })
                 .collect();
             columns.push(panels);
         }
     }
-
-    let ncols = columns.len().max(1) as u32;
-    let nrows = columns.iter().map(Vec::len).max().unwrap_or(1) as u32;
-    let panel_h = 300u32;
-    let width = 700 * ncols;
-    let title_h = 50u32;
-    let height = title_h + panel_h * nrows + if bottom.is_some() { panel_h } else { 0 };
-    let mut buf = vec![255u8; (width * height * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
-        let (head, body) = root.split_vertically(title_h);
-        let span = format!(
+    Ok(RunFigure {
+        title: format!(
             "{} — t = {} s … {} s",
             sys.name,
             trim(rec.time[window.start]),
             trim(rec.time[window.end - 1])
-        );
-        head.titled(&span, ("sans-serif", 24))
-            .map_err(|e| anyhow!("plot: {e}"))?;
-        let (grid, bottom_area) = match &bottom {
-            Some(_) => {
-                let (g, b) = body.split_vertically(panel_h * nrows);
-                (g, Some(b))
+        ),
+        columns,
+        bottom,
+    })
+}
+
+/// Draw the plot of `rec` into `path`. `period` is the report period (seconds).
+pub fn write_png(
+    sys: &System,
+    rec: &Recording,
+    period: Option<f64>,
+    plot_all: bool,
+    path: &Path,
+) -> Result<()> {
+    run_figure(sys, rec, period, plot_all)?.write(path, Compression::Fast)
+}
+
+impl RunFigure {
+    /// Writes the figure as a PNG (700 px per column, 300 px per panel row).
+    pub fn write(&self, path: &Path, compression: Compression) -> Result<()> {
+        register_font();
+        let ncols = self.columns.len().max(1) as u32;
+        let nrows = self.columns.iter().map(Vec::len).max().unwrap_or(1) as u32;
+        let panel_h = 300u32;
+        let width = 700 * ncols;
+        let title_h = 50u32;
+        let height = title_h + panel_h * nrows + if self.bottom.is_some() { panel_h } else { 0 };
+        let mut buf = vec![255u8; (width * height * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
+            let (head, body) = root.split_vertically(title_h);
+            head.titled(&self.title, ("sans-serif", 24))
+                .map_err(|e| anyhow!("plot: {e}"))?;
+            let (grid, bottom_area) = match &self.bottom {
+                Some(_) => {
+                    let (g, b) = body.split_vertically(panel_h * nrows);
+                    (g, Some(b))
+                }
+                None => (body, None),
+            };
+            let cells = grid.split_evenly((nrows as usize, ncols as usize));
+            for (c, panels) in self.columns.iter().enumerate() {
+                for (r, p) in panels.iter().enumerate() {
+                    draw_panel(&cells[r * ncols as usize + c], p)?;
+                }
             }
-            None => (body, None),
-        };
-        let cells = grid.split_evenly((nrows as usize, ncols as usize));
-        for (c, panels) in columns.iter().enumerate() {
-            for (r, p) in panels.iter().enumerate() {
-                draw_panel(&cells[r * ncols as usize + c], p)?;
+            if let (Some(b), Some(area)) = (&self.bottom, bottom_area) {
+                draw_panel(&area, b)?;
             }
+            root.present().map_err(|e| anyhow!("plot: {e}"))?;
         }
-        if let (Some(b), Some(area)) = (&bottom, bottom_area) {
-            draw_panel(&area, b)?;
-        }
-        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+        save_png(path, &buf, width, height, compression)
     }
-    save_png(path, &buf, width, height, Compression::Fast)
 }
 
 /// How hard to compress a PNG.
@@ -261,83 +278,4 @@ fn short(name: &str) -> &str {
 
 fn trim(t: f64) -> String {
     format!("{}", (t * 1e6).round() / 1e6)
-}
-
-fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel) -> Result<()> {
-    let pts = p.series.iter().flat_map(|s| s.data.iter());
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for &(x, y) in pts {
-        if y.is_finite() {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    }
-    if !x0.is_finite() {
-        (x0, x1, y0, y1) = (0.0, 1.0, -1.0, 1.0);
-    }
-    if x1 <= x0 {
-        x1 = x0 + 1.0;
-    }
-    let pad = ((y1 - y0) * 0.08)
-        .max(1e-12 * y0.abs().max(y1.abs()))
-        .max(1e-300);
-    let (y0, y1) = if y1 - y0 < 1e-300 {
-        (y0 - 1.0, y1 + 1.0)
-    } else {
-        (y0 - pad, y1 + pad)
-    };
-    let e = |e: DrawingAreaErrorKind<_>| anyhow!("plot: {e}");
-    let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, ("sans-serif", 18))
-        .margin(8)
-        .x_label_area_size(36)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc(p.ylabel.as_str())
-        .label_style(("sans-serif", 13))
-        .axis_desc_style(("sans-serif", 14))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(e)?;
-    for s in &p.series {
-        let color = s.color;
-        let style = color.stroke_width(if s.dashed { 2 } else { 1 });
-        if s.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(s.data.iter().copied(), 6, 4, style))
-                .map_err(e)?
-                .label(s.label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-        } else {
-            chart
-                .draw_series(LineSeries::new(s.data.iter().copied(), style))
-                .map_err(e)?
-                .label(s.label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-        }
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 12))
-        .background_style(WHITE.mix(0.8))
-        .border_style(RGBColor(180, 180, 180))
-        .draw()
-        .map_err(e)?;
-    Ok(())
 }

@@ -7,6 +7,7 @@
 
 pub mod analysis;
 pub mod augmented;
+pub mod baselines;
 mod blockmv;
 pub mod closed_loop;
 pub mod constraints;

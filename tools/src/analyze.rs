@@ -26,7 +26,7 @@ use prc::model::TfModel;
 use prc::mpc::InputBasis;
 use prc::realization::{BlockStateSpace, ccf16};
 
-use crate::figures::{Panel, Series, Style, write_figure};
+use cosim::chart::{Panel, Series, Style, write_figure};
 
 /// What to analyze: a controller parameter set, the plant perturbation and the model.
 #[derive(Clone, Debug)]
@@ -37,6 +37,8 @@ pub struct Setup {
     pub pert: Perturbation,
     /// Measurement noise standard deviation [deg] (scales the predicted noise RMS).
     pub noise_std: f64,
+    /// Frequency scale α of the true plant (ArmPlant `freq_scale`: G(s) → G(s/α)).
+    pub freq_scale: f64,
     /// The design model (also the true plant's model).
     pub model: TfModel,
 }
@@ -81,6 +83,7 @@ impl Setup {
             config: ControllerConfig::default(),
             pert: Perturbation::nominal(2),
             noise_std: 0.0,
+            freq_scale: 1.0,
             model: TfModel::arm(),
         }
     }
@@ -157,9 +160,19 @@ impl Setup {
             "gain2" => self.pert.gain[1] = parse_f64(name, v)?,
             "dead_time" => self.pert.dead_time = parse_f64(name, v)?,
             "noise_std" => self.noise_std = parse_f64(name, v)?,
+            "freq_scale" => {
+                let a = parse_f64(name, v)?;
+                if !(a.is_finite() && a > 0.0) {
+                    bail!("freq_scale = {v}: must be finite and > 0");
+                }
+                self.freq_scale = a;
+            }
             "noise_seed" | "y1_start" | "y2_start" => {}
+            "u1_sat" | "u2_sat" => {
+                log::warn!("{name}: saturation is ignored by the analysis (the linear loop)");
+            }
             _ => bail!(
-                "ArmPlant has no parameter {name:?} (gain, gain1, gain2, dead_time, noise_std)"
+                "ArmPlant has no parameter {name:?} (gain, gain1, gain2, dead_time, noise_std, freq_scale)"
             ),
         }
         Ok(())
@@ -208,6 +221,12 @@ impl Setup {
                 push("laguerre_a", a.to_string());
             }
         }
+        if c.start_periodic != d.start_periodic {
+            push("start_periodic", u8::from(c.start_periodic).to_string());
+        }
+        if c.design_delay != d.design_delay {
+            push("design_delay", c.design_delay.to_string());
+        }
         for (j, g) in self.pert.gain.iter().enumerate() {
             if *g != 1.0 {
                 out.push(format!("ArmPlant.gain{}={g}", j + 1));
@@ -218,6 +237,9 @@ impl Setup {
         }
         if self.noise_std != 0.0 {
             out.push(format!("ArmPlant.noise_std={}", self.noise_std));
+        }
+        if self.freq_scale != 1.0 {
+            out.push(format!("ArmPlant.freq_scale={}", self.freq_scale));
         }
         out
     }
@@ -240,6 +262,9 @@ impl Pending {
             "weight_exponent" => self.exponent = parse_f64(name, v)?,
             "laguerre_a" => self.laguerre_a = parse_f64(name, v)?,
             "laguerre_n" => self.laguerre_n = parse_i32(name, v)?,
+            // The periodic start sets the initial state only: the linear loop is the same.
+            "start_periodic" => c.start_periodic = parse_f64(name, v)? != 0.0,
+            "design_delay" => c.design_delay = parse_usize(name, v)?,
             "start_at_rest" | "reference_source" | "model_file" => {}
             "u1_min"
             | "u1_max"
@@ -265,7 +290,12 @@ pub fn design(setup: &Setup) -> Result<(Controller, BlockStateSpace, Duration)> 
     let ss = ccf16(&setup.model)?;
     let t = Instant::now();
     let dm = DiscreteModel::new(&ss, setup.config.ts)?;
-    let ctrl = Controller::design(setup.config.clone(), &dm.am, &dm.bm, &dm.cm, &[0.0; 2])?;
+    // The periodic start only sets the initial state; the loop analyzed is the same.
+    let config = ControllerConfig {
+        start_periodic: false,
+        ..setup.config.clone()
+    };
+    let ctrl = Controller::design(config, &dm.am, &dm.bm, &dm.cm, &[0.0; 2])?;
     Ok((ctrl, ss, t.elapsed()))
 }
 
@@ -324,6 +354,7 @@ impl Default for AnalyzeOptions {
 /// Runs the whole analysis.
 pub fn analyze(setup: &Setup, opts: &AnalyzeOptions) -> Result<Analysis> {
     let (ctrl, ss, design_time) = design(setup)?;
+    let ss = ss.frequency_scaled(setup.freq_scale);
     let cfg = &setup.config;
     let plant = sampled_plant(&ss, cfg.ts, &setup.pert)?;
     let cl = ClosedLoop::new(&ctrl, &plant)?;
@@ -451,9 +482,14 @@ pub fn render(a: &Analysis) -> String {
     let _ = writeln!(o, "controller: {}", describe(&s.config));
     let _ = writeln!(
         o,
-        "plant:      gains {:?}, dead time {} s{}",
+        "plant:      gains {:?}, dead time {} s{}{}",
         s.pert.gain,
         s.pert.dead_time,
+        if s.freq_scale != 1.0 {
+            format!(", freq_scale {}", s.freq_scale)
+        } else {
+            String::new()
+        },
         if s.noise_std > 0.0 {
             format!(", noise std {} deg", s.noise_std)
         } else {
@@ -643,12 +679,8 @@ pub fn pole_panel(title: &str, items: &[(&str, &[C64])], zoom: Option<(C64, f64)
             (t.cos(), t.sin())
         })
         .collect();
-    let mut series = vec![Series {
-        label: String::new(),
-        color: plotters::style::RGBColor(120, 120, 120),
-        style: Style::Solid,
-        data: circle,
-    }];
+    // Palette colour 6 is grey.
+    let mut series = vec![Series::new("", 6, Style::Solid, circle)];
     for (i, (label, ev)) in items.iter().enumerate() {
         series.push(Series::new(
             *label,

@@ -1,7 +1,9 @@
-//! Generic line and scatter charts for the study and the design analysis (`cosim study`,
-//! `cosim analyze`): panels with linear or logarithmic axes, vertical markers (the
-//! harmonic frequencies of a sensitivity plot), dashed lines and scatter points (pole
-//! maps). The font is the DejaVu Sans embedded in the binary, as in `cosim::plot`, registered there once.
+//! The one chart model of the workspace: panels of series with linear or logarithmic
+//! axes, vertical markers (the harmonic frequencies of a sensitivity plot), solid, thin,
+//! dashed, point and stem series. The PNG of a run ([`crate::plot`]) and every figure of
+//! the project's study and design analysis are drawn with it. The font is the DejaVu Sans
+//! embedded in the binary ([`crate::plot::register_font`]); PNGs are written by
+//! [`crate::plot::save_png`].
 
 use std::path::Path;
 
@@ -10,7 +12,7 @@ use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 
-use cosim::plot::register_font;
+use crate::plot::{Compression, register_font, save_png};
 
 /// A qualitative palette (matplotlib's tab10).
 pub const PALETTE: [RGBColor; 7] = [
@@ -32,6 +34,10 @@ pub enum Style {
     Dashed,
     /// Unconnected points (small crosses).
     Points,
+    /// Thin solid line (dense time series).
+    Thin,
+    /// A stem from 0 to each point with a dot (sequences).
+    Stems,
 }
 
 /// One data series of a panel.
@@ -125,6 +131,8 @@ pub struct Panel {
     pub equal_aspect: bool,
     /// Legend position.
     pub legend: Legend,
+    /// Tick labels per axis (None: plotters' default); fewer keep long labels apart.
+    pub ticks: Option<(usize, usize)>,
     /// The series.
     pub series: Vec<Series>,
 }
@@ -157,7 +165,7 @@ pub fn write_figure(
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
-    cosim::plot::save_png(path, &buf, width, height, cosim::plot::Compression::Small)
+    save_png(path, &buf, width, height, Compression::Small)
 }
 
 /// Data range of the panel's series on one axis (finite values, positive on a log axis).
@@ -189,7 +197,8 @@ fn padded(lo: f64, hi: f64, log: bool) -> (f64, f64) {
     }
 }
 
-fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel) -> Result<()> {
+/// Draws panel `p` into `area` (one cell of a figure).
+pub fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel) -> Result<()> {
     let (mut x0, mut x1) = p
         .x_range
         .or_else(|| data_range(p, true))
@@ -244,9 +253,11 @@ where
         .build_cartesian_2d(x, y)
         .map_err(e)?;
     let (xr, yr) = (chart.x_range(), chart.y_range());
-    chart
-        .configure_mesh()
-        .x_desc(p.xlabel.as_str())
+    let mut mesh = chart.configure_mesh();
+    if let Some((nx, ny)) = p.ticks {
+        mesh.x_labels(nx).y_labels(ny);
+    }
+    mesh.x_desc(p.xlabel.as_str())
         .y_desc(p.ylabel.as_str())
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 14))
@@ -285,7 +296,7 @@ where
                 prev = None;
                 continue;
             }
-            if s.style == Style::Points {
+            if matches!(s.style, Style::Points | Style::Stems) {
                 if inside(y) {
                     segments.last_mut().unwrap().push((x, y));
                 }
@@ -329,6 +340,23 @@ where
                 Style::Solid => chart
                     .draw_series(LineSeries::new(seg, color.stroke_width(2)))
                     .map_err(e)?,
+                Style::Thin => chart
+                    .draw_series(LineSeries::new(seg, color.stroke_width(1)))
+                    .map_err(e)?,
+                Style::Stems => {
+                    let base = if p.ylog { ylo } else { 0.0f64.clamp(ylo, yhi) };
+                    chart
+                        .draw_series(seg.iter().map(|&(x, y)| {
+                            PathElement::new(vec![(x, base), (x, y)], color.stroke_width(2))
+                        }))
+                        .map_err(e)?;
+                    chart
+                        .draw_series(
+                            seg.into_iter()
+                                .map(|pt| Circle::new(pt, 3, color.filled())),
+                        )
+                        .map_err(e)?
+                }
                 Style::Dashed => chart
                     .draw_series(DashedLineSeries::new(seg, 7, 4, color.stroke_width(2)))
                     .map_err(e)?,
@@ -349,7 +377,10 @@ where
                             PathElement::new(vec![(x + 6, y - 3), (x + 12, y + 3)], st)
                         }
                         Style::Dashed => PathElement::new(vec![(x, y), (x + 8, y)], st),
-                        Style::Solid => PathElement::new(vec![(x, y), (x + 20, y)], st),
+                        Style::Stems => PathElement::new(vec![(x + 9, y - 5), (x + 9, y + 5)], st),
+                        Style::Solid | Style::Thin => {
+                            PathElement::new(vec![(x, y), (x + 20, y)], st)
+                        }
                     }
                 });
             }

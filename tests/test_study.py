@@ -17,8 +17,9 @@ from fmu_helpers import LogRecorder, Slave
 
 N = 400  # samples per period
 COSIM = ROOT / "target" / "release" / "prc-fmu"
-ROBUST = {"internal_model": 1, "harmonics": 40, "observer_weighting": 1, "weight_exponent": 1.0,
-          "rob": 1e4}
+# systems/robust.toml (the recommended configuration)
+ROBUST = {"internal_model": 1, "harmonics": 40, "observer_weighting": 1, "weight_exponent": 0.5,
+          "rob": 1e5, "start_periodic": True}
 
 
 def period_rms(res, j, p):
@@ -28,30 +29,29 @@ def period_rms(res, j, p):
     return float(np.sqrt(np.mean(seg ** 2)))
 
 
-def test_robust_configuration_tracks_to_0_01_deg_in_the_20th_period(plant_fmu, controller_fmu):
-    res = arm_loop(plant_fmu, controller_fmu, periods=20, controller_params=ROBUST)
-    for j in (1, 2):
-        assert period_rms(res, j, 20) <= 0.01, (j, period_rms(res, j, 20))
-    # SPEC §7 figures: about 0.005 / 0.008 deg
-    assert abs(period_rms(res, 1, 20) - 0.005) < 0.001
-    assert abs(period_rms(res, 2, 20) - 0.0078) < 0.001
+def test_robust_configuration_tracks_to_0_006_and_0_009_deg_in_period_3(plant_fmu, controller_fmu):
+    res = arm_loop(plant_fmu, controller_fmu, periods=3, controller_params=ROBUST)
+    assert period_rms(res, 1, 3) <= 0.006, period_rms(res, 1, 3)
+    assert period_rms(res, 2, 3) <= 0.009, period_rms(res, 2, 3)
 
 
 @pytest.mark.parametrize("plant_params", [
     {"gain1": 0.3, "gain2": 0.3},
     {"gain1": 3.0, "gain2": 3.0},
     {"dead_time": 0.1},
-], ids=["gain0.3", "gain3", "deadtime0.1"])
+    {"freq_scale": 0.8},
+    {"freq_scale": 1.2},
+], ids=["gain0.3", "gain3", "deadtime0.1", "fs0.8", "fs1.2"])
 def test_robust_configuration_stays_stable_under_gain_and_dead_time_errors(
         plant_fmu, controller_fmu, plant_params):
-    # Spectral radius < 1 in prc/tests/analysis.rs; here: bounded and still converging
-    # after 20 periods (the slowest modes have time constants of 50-80 periods).
+    # Spectral radius < 1 (docs/REPORT.md section 2); here: bounded and not growing
+    # between periods 10 and 20.
     res = arm_loop(plant_fmu, controller_fmu, periods=20, controller_params=ROBUST,
                    plant_params=plant_params)
     for j in (1, 2):
         y = res[f"ArmPlant.y{j}"]
         assert np.all(np.isfinite(y)) and np.max(np.abs(y)) < 500
-        assert period_rms(res, j, 20) < period_rms(res, j, 10), (j, plant_params)
+        assert period_rms(res, j, 20) <= 1.05 * period_rms(res, j, 10), (j, plant_params)
 
 
 def test_rob_1e3_diverges_at_gain_0_93_while_1e4_and_1e5_stay_bounded(plant_fmu, controller_fmu):

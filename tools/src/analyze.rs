@@ -222,7 +222,7 @@ impl Setup {
             }
         }
         if c.start_periodic != d.start_periodic {
-            push("start_periodic", u8::from(c.start_periodic).to_string());
+            push("start_periodic", c.start_periodic.to_string());
         }
         if c.design_delay != d.design_delay {
             push("design_delay", c.design_delay.to_string());
@@ -263,7 +263,13 @@ impl Pending {
             "laguerre_a" => self.laguerre_a = parse_f64(name, v)?,
             "laguerre_n" => self.laguerre_n = parse_i32(name, v)?,
             // The periodic start sets the initial state only: the linear loop is the same.
-            "start_periodic" => c.start_periodic = parse_f64(name, v)? != 0.0,
+            "start_periodic" => {
+                c.start_periodic = match v.trim() {
+                    "true" => true,
+                    "false" => false,
+                    x => parse_f64(name, x)? != 0.0,
+                }
+            }
             "design_delay" => c.design_delay = parse_usize(name, v)?,
             "start_at_rest" | "reference_source" | "model_file" => {}
             "u1_min"

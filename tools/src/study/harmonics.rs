@@ -100,7 +100,14 @@ impl Study {
                         r20,
                     ]);
                     if [2, 4, 6].contains(&k) {
-                        comp_sig.push((format!("companion K = {k}"), a));
+                        comp_sig.push((
+                            match k {
+                                4 => "companion K = 4 (its flat −112 dB: numerical floor)".to_string(),
+                                6 => "companion K = 6 (its flat −140 dB: numerical floor)".to_string(),
+                                _ => format!("companion K = {k}"),
+                            },
+                            a,
+                        ));
                     }
                 }
                 Err(e) => {
@@ -149,7 +156,7 @@ impl Study {
             "modal internal model: σmax(S), notches at k/20 Hz up to K",
         );
         let mut ci = vec![sig[0].clone()];
-        ci.extend(comp_sig.into_iter().filter(|(n, _)| !n.ends_with("K = 2")));
+        ci.extend(comp_sig.into_iter().filter(|(n, _)| !n.starts_with("companion K = 2")));
         let p2 = s_only(
             &ci,
             "companion form (paper eq. 5): σmax(S); beyond K ≈ 3 the notches are lost",

@@ -118,7 +118,7 @@ impl Study {
                             format!("ζ{}", ["₀", "₁", "₂"][c])
                         },
                         c,
-                        Style::Solid,
+                        Style::Stems,
                         (0..20)
                             .map(|j| (j as f64, basis.input_map(j, 1, 3)[(0, c)]))
                             .collect(),

@@ -125,13 +125,24 @@ fn table1(rob: f64, gain: f64) -> Setup {
     s
 }
 
-/// The recommended robust configuration of SPEC §7.
+/// The recommended robust configuration (`systems/robust.toml`).
 pub fn robust_config() -> ControllerConfig {
     ControllerConfig {
         form: InternalModelForm::Modal,
         harmonics: 40,
-        weighting: ObserverWeighting::Harmonic { exponent: 1.0 },
+        weighting: ObserverWeighting::Harmonic { exponent: 0.5 },
+        rob: 1e5,
+        start_periodic: true,
         ..ControllerConfig::default()
+    }
+}
+
+/// The robust configuration before the re-tuning (rob 1e4, w_k = 1/k).
+pub fn robust_v1_config() -> ControllerConfig {
+    ControllerConfig {
+        weighting: ObserverWeighting::Harmonic { exponent: 1.0 },
+        rob: 1e4,
+        ..robust_config()
     }
 }
 
@@ -245,6 +256,18 @@ impl Study {
         }
         Ok(())
     }
+}
+
+/// The run plot of the last period, with the controls labelled dimensionless (the arm's
+/// drive commands have no unit).
+fn write_run_png(sys: &cosim::system::System, rec: &cosim::recording::Recording, path: &Path) -> Result<()> {
+    let mut fig = cosim::plot::run_figure(sys, rec, Some(20.0), false)?;
+    for col in &mut fig.columns {
+        if let Some(p) = col.get_mut(2) {
+            p.ylabel = format!("{} (dimensionless)", p.ylabel);
+        }
+    }
+    fig.write(path, cosim::plot::Compression::Fast)
 }
 
 fn analysis_key(s: &Setup) -> String {

@@ -65,7 +65,7 @@ impl Study {
                 let mut sys = run.sys.clone();
                 sys.name = title.into();
                 let path = self.figure(file);
-                cosim::plot::write_png(&sys, &run.rec, Some(20.0), false, &path)?;
+                write_run_png(&sys, &run.rec, &path)?;
                 self.fragment(&format!("cmd-{file}"), format!("`{}`", run.command));
             }
             nominal.push((rob, rms, a));
@@ -133,7 +133,34 @@ impl Study {
                     "Figure 4 analogue: rob = 1e3 on the plant with input gain 0.93 (20 periods)"
                         .into();
                 let path = self.figure("fig4-rob1e3-gain093.png");
-                cosim::plot::write_png(&sys, &run.rec, Some(20.0), true, &path)?;
+                let mut fig = cosim::plot::run_figure(&sys, &run.rec, Some(20.0), true)?;
+                for col in &mut fig.columns {
+                    for p in col.iter_mut() {
+                        p.ticks = Some((8, 6));
+                    }
+                    // The error as a log envelope: |e| grows by ρ⁴⁰⁰ per period.
+                    if let Some(p) = col.get_mut(1) {
+                        p.ylog = true;
+                        p.ylabel = "|e| [deg], log".into();
+                        for s in &mut p.series {
+                            s.label = format!("|{}|", s.label);
+                            for pt in &mut s.data {
+                                pt.1 = pt.1.abs();
+                            }
+                        }
+                    }
+                    // The control: a zoom on the last 3 s shows the 1.6 Hz oscillation.
+                    if let Some(p) = col.get_mut(2) {
+                        p.x_range = Some((397.0, 400.0));
+                        p.title = format!("{} (zoom: last 3 s)", p.title);
+                        p.ylabel = format!("{} (dimensionless)", p.ylabel);
+                        let t0 = 397.0;
+                        for s in &mut p.series {
+                            s.data.retain(|pt| pt.0 >= t0);
+                        }
+                    }
+                }
+                fig.write(&path, cosim::plot::Compression::Fast)?;
                 self.fragment("cmd-fig4", format!("`{} --plot all`", run.command));
             }
             perturbed.push((rob, a));
@@ -259,6 +286,36 @@ impl Study {
             ]);
         }
         self.table("paper-noise", &t)?;
+        // The same over 5 noise seeds (in process: the controller against the ArmPlant
+        // simulator with a noisy and a noise-free instance, like paper_noise.toml).
+        let mut t = Table::new(&[
+            "rob",
+            "RMS e, true angle, periods 3–50, mean over seeds 1–5 [deg] j1 / j2",
+            "min – max over the seeds, joint 1",
+            "min – max over the seeds, joint 2",
+        ]);
+        for rob in robs {
+            let s = table1(rob, 1.0);
+            let mut v: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+            for seed in 1..=5u64 {
+                let pert = sim::Perturbed { noise_std: noise, seed, ..sim::Perturbed::nominal() };
+                let run = sim::simulate_prc(&s.config, &pert, 50)?;
+                for (j, vj) in v.iter_mut().enumerate() {
+                    let e = &run.e[j][2 * P + 1..];
+                    vj.push(sim::rms(e));
+                }
+            }
+            let mean = |x: &Vec<f64>| x.iter().sum::<f64>() / x.len() as f64;
+            let span = |x: &Vec<f64>| {
+                format!(
+                    "{} – {}",
+                    num(x.iter().copied().fold(f64::INFINITY, f64::min)),
+                    num(x.iter().copied().fold(0.0, f64::max))
+                )
+            };
+            t.row(vec![rob_text(rob), pair(mean(&v[0]), mean(&v[1])), span(&v[0]), span(&v[1])]);
+        }
+        self.table("paper-noise-seeds", &t)?;
         let panels: Vec<Panel> = (0..2)
             .map(|j| {
                 let col = |c: usize| pts.iter().map(|p| (p[0], p[c])).collect::<Vec<_>>();
@@ -268,6 +325,8 @@ impl Study {
                     ylabel: "RMS tracking error [deg]".into(),
                     xlog: true,
                     ylog: true,
+                    // Joint 2 spans less than a decade: force ticks.
+                    ticks: Some((10, 8)),
                     legend: Legend::LowerRight,
                     series: vec![
                         Series::new("no noise (co-simulation)", 0, Style::Solid, col(1 + j)),

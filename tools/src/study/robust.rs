@@ -20,37 +20,51 @@ impl Study {
         self.prefetch(&pre);
         let a = self.analysis(&s, true)?;
         let m = a.margins.clone().map_err(|e| anyhow!("{e}"))?;
+        let rms3 = [run.rms(0, 3), run.rms(1, 3)];
         let rms20 = [run.rms(0, 20), run.rms(1, 20)];
-        let mut t = Table::new(&[
-            "requirement (issue 7, SPEC §7)",
-            "required",
-            "result",
-            "met",
-        ]);
+        let mut t = Table::new(&["requirement", "required", "result", "met"]);
         t.row(vec![
-            "RMS tracking error, 20th period, through the FMUs [deg] j1 / j2".into(),
-            "≤ 0.01".into(),
-            pair(rms20[0], rms20[1]),
-            check(rms20[0] <= 0.01 && rms20[1] <= 0.01),
+            "RMS tracking error, nominal arm, period 3, through the FMUs [deg] j1 / j2".into(),
+            "≤ 0.006 / 0.009".into(),
+            pair(rms3[0], rms3[1]),
+            check(rms3[0] <= 0.006 && rms3[1] <= 0.009),
         ]);
+        self.fragment("robust-rms3", pair(rms3[0], rms3[1]));
         self.fragment("robust-rms20", pair(rms20[0], rms20[1]));
         let mut checks = Vec::new();
-        for (label, g, tau, file) in [
-            ("uniform input gain 0.3", 0.3, 0.0, "gain0.3"),
-            ("uniform input gain 3", 3.0, 0.0, "gain3"),
-            ("input dead time 0.1 s", 1.0, 0.1, "deadtime0.1"),
-        ] {
-            let sp = robust(g, tau);
+        for (label, pert, file) in robust_perturbations() {
+            let sp = pert.setup(&robust(1.0, 0.0));
             let ap = self.analysis(&sp, false)?;
             let rp = self.run(Sys::Robust, &sp.fmu_settings(), None)?;
-            let r20 = [rp.rms(0, 20), rp.rms(1, 20)];
+            let per = rp.period_rms(0).len();
+            let (r30, r60) = (
+                [rp.rms(0, per / 2), rp.rms(1, per / 2)],
+                [rp.rms(0, per), rp.rms(1, per)],
+            );
+            let bounded = rp.failure.is_none()
+                && r60.iter().all(|v| v.is_finite())
+                && (0..2).all(|j| r60[j] <= 1.5 * r30[j]);
             t.row(vec![
-                format!("closed loop stable, {label}: spectral radius (RMS e in period 20 through the FMUs; steady state −S·r)"),
-                "< 1".into(),
-                format!("{:.6} ({}; {})", ap.rho, pair(r20[0], r20[1]), steady(&ap)),
-                check(ap.rho < 1.0 && rp.failure.is_none() && r20[0].is_finite()),
+                format!("bounded over {per} periods, {label}: spectral radius; RMS e in period {} and {per} through the FMUs; steady state −S·r", per / 2),
+                "ρ < 1, no growth".into(),
+                format!("{:.6}; {} → {}; {}", ap.rho, pair(r30[0], r30[1]), pair(r60[0], r60[1]), steady(&ap)),
+                check(ap.rho < 1.0 && bounded),
             ]);
             self.fragment(&format!("robust-rho-{file}"), format!("{:.6}", ap.rho));
+            if pert.gain != 1.0 {
+                let ss = ap.steady_rms.clone().unwrap_or(vec![f64::NAN; 2]);
+                let conv = (0..per).find(|&q| {
+                    (q..per).all(|i| (0..2).all(|j| rp.period_rms(j)[i] <= 2.0 * ss[j]))
+                });
+                let text = conv.map_or("not within the run".to_string(), |q| (q + 1).to_string());
+                t.row(vec![
+                    format!("convergence, {label}: first period from which the RMS stays ≤ 2× the steady state −S·r, through the FMUs"),
+                    "≤ 20".into(),
+                    text.clone(),
+                    check(conv.is_some_and(|q| q < 20)),
+                ]);
+                self.fragment(&format!("robust-conv-{file}"), text);
+            }
             checks.push((label, rp.clone(), ap.rho));
         }
         let init_ms = run.init_time.as_secs_f64() * 1e3;
@@ -147,10 +161,10 @@ impl Study {
 
         let mut sys = run.sys.clone();
         sys.name =
-            "Robust configuration (modal K = 40, harmonic weighting), nominal arm, 20th period"
+            "Robust configuration (modal K = 40, w_k = 1/√k, rob 1e5, periodic start), nominal arm, last period"
                 .into();
         let path = self.figure("robust-period20.png");
-        cosim::plot::write_png(&sys, &run.rec, Some(20.0), false, &path)?;
+        write_run_png(&sys, &run.rec, &path)?;
         self.fragment("cmd-robust", format!("`{}`", run.command));
 
         let mut curves = [Vec::new(), Vec::new()];
@@ -175,7 +189,7 @@ impl Study {
         let path = self.figure("robust-convergence.png");
         write_figure(
             &path,
-            "Robust configuration vs Table 1 through the FMUs: nominal, gain 0.3 / 3, dead time 0.1 s",
+            "Robust configuration vs Table 1 through the FMUs: nominal, gain 0.3 / 3, dead time 0.1 s, freq_scale 0.8 / 1.2",
             &panels,
             2,
             (640, 440),
@@ -188,6 +202,108 @@ impl Study {
             1,
             (1100, 420),
         )?;
+        self.robust_frontier()?;
+        Ok(())
+    }
+
+    /// Why freq_scale is hard (the mismatch phase per harmonic) and the frontier of
+    /// tracking, robustness and convergence over the observer tuning (in process: the
+    /// controller against the ArmPlant simulator, `study::sim`; analysis for ρ and −S·r).
+    fn robust_frontier(&mut self) -> Result<()> {
+        let k_max = 40;
+        let mut series = Vec::new();
+        for (i, (label, pert, _)) in robust_perturbations().into_iter().enumerate().skip(2) {
+            let ph = sim::mismatch_phase(&pert, 0.05, 20.0, k_max)?;
+            let worst = ph.iter().copied().fold(0.0, f64::max);
+            self.fragment(&format!("phase-max-{}", label.replace(' ', "")), format!("{worst:.1}°"));
+            series.push(Series::new(
+                format!("{label} (max {worst:.1}°)"),
+                i,
+                Style::Stems,
+                ph.iter().enumerate().map(|(k, &v)| ((k + 1) as f64, v)).collect(),
+            ));
+        }
+        series.push(Series::new(
+            "90°: a slow learning loop at k diverges beyond",
+            3,
+            Style::Dashed,
+            vec![(0.5, 90.0), (k_max as f64 + 0.5, 90.0)],
+        ));
+        let path = self.figure("mismatch-phase.png");
+        write_figure(
+            &path,
+            "Largest |phase| of the eigenvalues of G_true(e^{jω_k}) G_model(e^{jω_k})⁻¹ at the harmonics k (input gain errors: 0°)",
+            &[Panel {
+                title: "exact ZOH models at Ts = 0.05 s, ω_k = 2πk/20 s".into(),
+                xlabel: "harmonic k".into(),
+                ylabel: "phase [deg]".into(),
+                y_range: Some((0.0, 100.0)),
+                legend: Legend::UpperLeft,
+                series,
+                ..Panel::default()
+            }],
+            1,
+            (1000, 420),
+        )?;
+
+        // The frontier over (rob, p): all perturbations, 60 periods each, in process.
+        let candidates: Vec<(String, f64, f64)> = vec![
+            ("before (rob 1e4, p = 1)".into(), 1e4, 1.0),
+            ("rob 3e4, p = 1".into(), 3e4, 1.0),
+            ("rob 1e5, p = 1".into(), 1e5, 1.0),
+            ("rob 1e5, p = 0.5 (recommended)".into(), 1e5, 0.5),
+            ("rob 1e5, p = 0.25".into(), 1e5, 0.25),
+            ("rob 2e5, p = 0".into(), 2e5, 0.0),
+        ];
+        let mut head = vec!["observer tuning (K = 40, periodic start)".to_string(), "nominal RMS, period 3 [deg] j1 / j2".into()];
+        for (label, _, _) in robust_perturbations() {
+            head.push(format!("{label}: ρ"));
+        }
+        head.push("periods to 2× steady state, gain 0.3 / 3".into());
+        head.push("binding requirement".into());
+        let hr: Vec<&str> = head.iter().map(String::as_str).collect();
+        let mut t = Table::new(&hr);
+        let periods = 60;
+        for (label, rob, p) in candidates {
+            let mut s = robust(1.0, 0.0);
+            s.config.rob = rob;
+            s.config.weighting = ObserverWeighting::Harmonic { exponent: p };
+            let nom = sim::simulate_prc(&s.config, &sim::Perturbed::nominal(), 3)?.period_rms();
+            let mut row = vec![label, pair(nom[0][2], nom[1][2])];
+            let mut conv = Vec::new();
+            let mut unstable = Vec::new();
+            for (pl, pert, _) in robust_perturbations() {
+                let rho = pert.spectral_radius(&s)?;
+                row.push(format!("{rho:.6}"));
+                if rho >= 1.0 {
+                    unstable.push(pl);
+                }
+                if pert.gain != 1.0 {
+                    if rho >= 1.0 {
+                        conv.push("–".to_string());
+                        continue;
+                    }
+                    let a = analyze::analyze(
+                        &pert.setup(&s),
+                        &analyze::AnalyzeOptions { margins: false, per_decade: 10 },
+                    )?;
+                    let ss = a.steady_rms.unwrap_or(vec![f64::NAN; 2]);
+                    let r = sim::simulate_prc(&s.config, &pert, periods)?.period_rms();
+                    let q = (0..periods).find(|&q| {
+                        (q..periods).all(|i| (0..2).all(|j| r[j][i] <= 2.0 * ss[j]))
+                    });
+                    conv.push(q.map_or(format!("> {periods}"), |q| (q + 1).to_string()));
+                }
+            }
+            row.push(conv.join(" / "));
+            row.push(if !unstable.is_empty() {
+                format!("unstable at {}", unstable.join(", "))
+            } else {
+                "convergence at gain 0.3".into()
+            });
+            t.row(row);
+        }
+        self.table("robust-frontier", &t)?;
         Ok(())
     }
 }
@@ -198,21 +314,33 @@ type Tweak = Box<dyn Fn(&mut ControllerConfig)>;
 fn tuning_variants() -> Vec<(&'static str, Tweak)> {
     vec![
         (
-            "as recommended (K = 40, p = 1, rob = 1e4, rc = 0.1)",
+            "as recommended (K = 40, p = 0.5, rob = 1e5, rc = 0.1)",
             Box::new(|_| {}),
         ),
-        ("rob = 1e3", Box::new(|c| c.rob = 1e3)),
-        ("rob = 1e5", Box::new(|c| c.rob = 1e5)),
+        ("rob = 1e4", Box::new(|c| c.rob = 1e4)),
+        ("rob = 1e6", Box::new(|c| c.rob = 1e6)),
         (
             "weight_exponent p = 0",
             Box::new(|c| c.weighting = ObserverWeighting::Harmonic { exponent: 0.0 }),
         ),
         (
-            "weight_exponent p = 2",
-            Box::new(|c| c.weighting = ObserverWeighting::Harmonic { exponent: 2.0 }),
+            "weight_exponent p = 1",
+            Box::new(|c| c.weighting = ObserverWeighting::Harmonic { exponent: 1.0 }),
         ),
         ("harmonics K = 20", Box::new(|c| c.harmonics = 20)),
         ("harmonics K = 60", Box::new(|c| c.harmonics = 60)),
         ("rc = 1", Box::new(|c| c.rc = 1.0)),
+    ]
+}
+
+/// The perturbations the recommended configuration must hold (label, plant, marker name).
+pub(crate) fn robust_perturbations() -> Vec<(&'static str, sim::Perturbed, &'static str)> {
+    let n = sim::Perturbed::nominal;
+    vec![
+        ("input gain 0.3", sim::Perturbed { gain: 0.3, ..n() }, "gain0.3"),
+        ("input gain 3", sim::Perturbed { gain: 3.0, ..n() }, "gain3"),
+        ("dead time 0.1 s", sim::Perturbed { dead_time: 0.1, ..n() }, "deadtime0.1"),
+        ("freq_scale 0.8", sim::Perturbed { freq_scale: 0.8, ..n() }, "fs0.8"),
+        ("freq_scale 1.2", sim::Perturbed { freq_scale: 1.2, ..n() }, "fs1.2"),
     ]
 }

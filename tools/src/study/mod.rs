@@ -271,7 +271,7 @@ fn write_run_png(sys: &cosim::system::System, rec: &cosim::recording::Recording,
 }
 
 fn analysis_key(s: &Setup) -> String {
-    format!("{:?}|{:?}|{}", s.config, s.pert, s.noise_std)
+    format!("{:?}|{:?}|{}|{}", s.config, s.pert, s.noise_std, s.freq_scale)
 }
 
 fn steady(a: &Analysis) -> String {

@@ -28,8 +28,11 @@ pub(crate) fn step_times(cfg: &ControllerConfig) -> Result<(f64, f64)> {
     .into_iter()
     .enumerate()
     {
+        // Only the step is timed: the periodic start (which needs the whole reference) does
+        // not change it.
         let c = ControllerConfig {
             limits,
+            start_periodic: false,
             ..cfg.clone()
         };
         let ctrl0 = prc::controller::Controller::design(c, &dm.am, &dm.bm, &dm.cm, &r0)?;

@@ -225,14 +225,14 @@ impl Study {
         }
         series.push(Series::new(
             "90°: a slow learning loop at k diverges beyond",
-            3,
+            6,
             Style::Dashed,
             vec![(0.5, 90.0), (k_max as f64 + 0.5, 90.0)],
         ));
         let path = self.figure("mismatch-phase.png");
         write_figure(
             &path,
-            "Largest |phase| of the eigenvalues of G_true(e^{jω_k}) G_model(e^{jω_k})⁻¹ at the harmonics k (input gain errors: 0°)",
+            "Largest |phase| of eig(G_true·G_model⁻¹) at the harmonics k (gain errors: 0°)",
             &[Panel {
                 title: "exact ZOH models at Ts = 0.05 s, ω_k = 2πk/20 s".into(),
                 xlabel: "harmonic k".into(),

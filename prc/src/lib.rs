@@ -10,6 +10,7 @@
 
 pub mod analysis;
 pub mod augmented;
+pub mod baselines;
 mod blockmv;
 pub mod closed_loop;
 pub mod constraints;

@@ -5,7 +5,7 @@
 //!   loop as `target/fmu/ArmPrc.ssp`;
 //! - [`demo`]: the default system (ArmPlant + PrcController, Table 1, three periods);
 //! - [`analyze`]: the design analysis of `prc::analysis` (`prc-fmu analyze`);
-//! - [`study`]: the report's experiments (`prc-fmu study`); [`figures`]: their charts;
+//! - [`study`]: the report's experiments (`prc-fmu study`), charts with [`cosim::chart`];
 //! - [`cli`]: the options of `analyze` and `study`;
 //! - [`sweep`]: parameter sweeps and Monte-Carlo studies (`prc-fmu sweep`).
 
@@ -14,7 +14,6 @@
 pub mod analyze;
 pub mod cli;
 pub mod demo;
-pub mod figures;
 pub mod package;
 pub mod ssp;
 pub mod study;

@@ -11,7 +11,7 @@ use std::path::Path;
 use anyhow::{Result, bail};
 
 use super::table::Table;
-use crate::figures::{Legend, Panel, Series, Style, write_figure};
+use cosim::chart::{Legend, Panel, Series, Style, write_figure};
 
 /// What to draw: the parameter names from the sweep and its `[plot]` table.
 #[derive(Clone, Debug)]

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PredictiveRepetitiveController"
-  guid="{0559aada-77a4-9324-bbf0-58394ca5d4e5}"
+  guid="{05672ab6-ba20-433e-4e90-b17e44d20a47}"
   description="Observer-based predictive repetitive controller: a disturbance observer with an internal model of the periodic reference, an MPC on the plant model, u = u~ - mu^, optional input/rate/output constraints solved as a QP"
   version="0.1.0"
   generationTool="prc-fmu 0.1.0"
@@ -205,6 +205,10 @@
     <!-- index 42 -->
     <ScalarVariable name="design_delay" valueReference="41" description="Samples d of input delay in the design model (0..100): design for a plant dead time of d*Ts" causality="parameter" variability="fixed" initial="exact">
       <Integer start="0" min="0" max="100"/>
+    </ScalarVariable>
+    <!-- index 43 -->
+    <ScalarVariable name="observer" valueReference="42" description="0 full-order predictor observer (eq. 19), 1 reduced-order disturbance observer (eqs. 9-13 on the steady-state map Cm*Pi; plant transient from the model, needs a stable model)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0" min="0" max="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

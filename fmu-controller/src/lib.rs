@@ -10,14 +10,10 @@ use fmi2_slave::{
     Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Resources, Start, StateError,
     StateReader, StateWriter, StepError, Unit, Values, Variability, Variable,
 };
-use prc::constraints::{Limits, QpStatus};
-use prc::controller::{
-    Controller, ControllerConfig, ControllerState, MAX_DESIGN_DELAY, basis_from_code,
-    form_from_code, weighting_from_code,
-};
-use prc::discretize::DiscreteModel;
+use prc::constraints::QpStatus;
+use prc::controller::{Controller, ControllerConfig, ControllerState, DesignError, Reference};
 use prc::model::TfModel;
-use prc::realization::ccf16;
+use prc::params::{PARAMS, ParamSet, Value, id};
 use prc::trajectory::pick_and_place;
 
 /// Value references (stable; new variables are appended).
@@ -106,22 +102,16 @@ pub mod vr {
     pub const START_PERIODIC: u32 = 40;
     /// Parameter design_delay.
     pub const DESIGN_DELAY: u32 = 41;
+    /// Parameter observer.
+    pub const OBSERVER: u32 = 42;
 }
 
 use vr::*;
 
-/// "No limit" (SPEC §5: defaults mean unconstrained; any |value| ≥ 1e300 or ±inf).
-pub const NO_LIMIT: f64 = 1e300;
-/// Largest Np, Nc and harmonics K: the design's memory and time grow with Np·Nc and with
-/// (2K+1)³. At Np = 2000, Nc = 100 it takes 0.8 s and 360 MB, at K = 100 (modal) about
-/// 2 s, while Np = Nc = 2000 took 27 s and 6 GB, K = 200 18 s, and the former bounds
-/// (10000, 100000) would exhaust the host's memory or never finish. A value beyond is
-/// refused by fmi2SetInteger, naming the range.
-pub const MAX_NP: f64 = 2000.0;
-/// See [`MAX_NP`].
-pub const MAX_NC: f64 = 100.0;
-/// See [`MAX_NP`].
-pub const MAX_HARMONICS: f64 = 100.0;
+/// "No limit" (SPEC §5: defaults mean unconstrained; any |value| ≥ 1e300 or ±inf), and
+/// the largest Np, Nc and harmonics K (beyond, fmi2SetInteger refuses, naming the range):
+/// see [`prc::params`].
+pub use prc::params::{MAX_HARMONICS, MAX_NC, MAX_NP, NO_LIMIT};
 /// At most this many samples in one `fmi2DoStep` (h ≤ MAX_SAMPLES_PER_STEP·Ts): a step
 /// is computed sample by sample, so an absurd h (1e300 s) would otherwise never return.
 pub const MAX_SAMPLES_PER_STEP: f64 = 100_000.0;
@@ -129,23 +119,26 @@ pub const MAX_SAMPLES_PER_STEP: f64 = 100_000.0;
 pub const DEFAULT_MODEL_FILE: &str = "arm.toml";
 const ARM_TOML: &[u8] = include_bytes!("../../models/arm.toml");
 
-const fn limit(
-    name: &'static str,
-    vr: u32,
-    start: f64,
-    unit: Option<&'static str>,
-    what: &'static str,
-) -> Variable {
-    let v = Variable::real(name, vr)
-        .parameter(Start::Real(start))
-        .describe(what);
-    match unit {
+/// The variable of parameter `i` of [`prc::params::PARAMS`] at value reference `vr`.
+const fn param(i: usize, vr: u32) -> Variable {
+    let p = &PARAMS[i];
+    let v = match p.default {
+        Value::Real(x) => Variable::real(p.name, vr).parameter(Start::Real(x)),
+        Value::Integer(x) => Variable::integer(p.name, vr).parameter(Start::Integer(x)),
+        Value::Boolean(x) => Variable::boolean(p.name, vr).parameter(Start::Boolean(x)),
+    };
+    let v = v.describe(p.description);
+    let v = match p.unit {
         Some(u) => v.unit(u),
+        None => v,
+    };
+    match p.range {
+        Some((lo, hi)) => v.range(lo, hi),
         None => v,
     }
 }
 
-static VARIABLES: [Variable; 42] = [
+static VARIABLES: [Variable; 43] = [
     Variable::real("y1", Y1)
         .input(Start::Real(0.0), Variability::Continuous)
         .unit("deg")
@@ -185,125 +178,32 @@ static VARIABLES: [Variable; 42] = [
     Variable::integer("qp_status", QP_STATUS)
         .output(Variability::Discrete)
         .describe("0 unconstrained optimum, 1 QP solved, 2 fallback after QP failure"),
-    Variable::real("Ts", TS)
-        .parameter(Start::Real(0.05))
-        .unit("s")
-        .describe("Sampling interval (> 0)"),
-    Variable::integer("Np", NP)
-        .parameter(Start::Integer(20))
-        .range(1.0, MAX_NP)
-        .describe("Prediction horizon (>= Nc)"),
-    Variable::integer("Nc", NC)
-        .parameter(Start::Integer(6))
-        .range(1.0, MAX_NC)
-        .describe("Control horizon (number of future moves, 1..Np)"),
-    Variable::real("rc", RC)
-        .parameter(Start::Real(0.1))
-        .describe("MPC input weight, R = rc*I (> 0)"),
-    Variable::real("rob", ROB)
-        .parameter(Start::Real(10000.0))
-        .describe("Observer measurement weight, Rob = rob*I (> 0)"),
-    Variable::real("period", PERIOD)
-        .parameter(Start::Real(20.0))
-        .unit("s")
-        .describe("Period of the reference/disturbance; period/Ts must be a whole number"),
-    Variable::integer("harmonics", HARMONICS)
-        .parameter(Start::Integer(2))
-        .range(1.0, MAX_HARMONICS)
-        .describe("Number K of harmonics in the internal model D (2*K+1 < period/Ts)"),
-    Variable::integer("internal_model", INTERNAL_MODEL)
-        .parameter(Start::Integer(0))
-        .range(0.0, 1.0)
-        .describe("Internal-model realization: 0 companion (paper eq. 5), 1 modal"),
+    param(id::TS, TS),
+    param(id::NP, NP),
+    param(id::NC, NC),
+    param(id::RC, RC),
+    param(id::ROB, ROB),
+    param(id::PERIOD, PERIOD),
+    param(id::HARMONICS, HARMONICS),
+    param(id::INTERNAL_MODEL, INTERNAL_MODEL),
     Variable::integer("reference_source", REFERENCE_SOURCE)
         .parameter(Start::Integer(0))
         .range(0.0, 1.0)
         .describe("0 built-in pick-and-place trajectory, 1 external inputs r1_ext, r2_ext"),
-    Variable::boolean("start_at_rest", START_AT_REST)
-        .parameter(Start::Boolean(true))
-        .describe("Start the observer at rest at the reference (z^(0) = [0; xi*], u(-1) = u*)"),
-    limit(
-        "u1_min",
-        U1_MIN,
-        -NO_LIMIT,
-        None,
-        "Lower limit of u1 (<= -1e300: none)",
-    ),
-    limit(
-        "u1_max",
-        U1_MAX,
-        NO_LIMIT,
-        None,
-        "Upper limit of u1 (>= 1e300: none)",
-    ),
-    limit(
-        "u2_min",
-        U2_MIN,
-        -NO_LIMIT,
-        None,
-        "Lower limit of u2 (<= -1e300: none)",
-    ),
-    limit(
-        "u2_max",
-        U2_MAX,
-        NO_LIMIT,
-        None,
-        "Upper limit of u2 (>= 1e300: none)",
-    ),
-    limit(
-        "du1_max",
-        DU1_MAX,
-        NO_LIMIT,
-        None,
-        "Rate limit |u1(k) - u1(k-1)| (>= 1e300: none)",
-    ),
-    limit(
-        "du2_max",
-        DU2_MAX,
-        NO_LIMIT,
-        None,
-        "Rate limit |u2(k) - u2(k-1)| (>= 1e300: none)",
-    ),
-    limit(
-        "y1_min",
-        Y1_MIN,
-        -NO_LIMIT,
-        Some("deg"),
-        "Lower limit of predicted y1 over Np (<= -1e300: none)",
-    ),
-    limit(
-        "y1_max",
-        Y1_MAX,
-        NO_LIMIT,
-        Some("deg"),
-        "Upper limit of predicted y1 over Np (>= 1e300: none)",
-    ),
-    limit(
-        "y2_min",
-        Y2_MIN,
-        -NO_LIMIT,
-        Some("deg"),
-        "Lower limit of predicted y2 over Np (<= -1e300: none)",
-    ),
-    limit(
-        "y2_max",
-        Y2_MAX,
-        NO_LIMIT,
-        Some("deg"),
-        "Upper limit of predicted y2 over Np (>= 1e300: none)",
-    ),
-    Variable::boolean("constrain_all_moves", CONSTRAIN_ALL_MOVES)
-        .parameter(Start::Boolean(false))
-        .describe("Apply the amplitude limits to all Nc moves (with the predicted disturbance)"),
-    Variable::integer("observer_weighting", OBSERVER_WEIGHTING)
-        .parameter(Start::Integer(0))
-        .range(0.0, 1.0)
-        .describe(
-            "0 Qob = I (paper), 1 harmonic weighting (robust mode, needs internal_model = 1)",
-        ),
-    Variable::real("weight_exponent", WEIGHT_EXPONENT)
-        .parameter(Start::Real(1.0))
-        .describe("Exponent p of the harmonic weighting w_k = 1/k^p"),
+    param(id::START_AT_REST, START_AT_REST),
+    param(id::U1_MIN, U1_MIN),
+    param(id::U1_MAX, U1_MAX),
+    param(id::U2_MIN, U2_MIN),
+    param(id::U2_MAX, U2_MAX),
+    param(id::DU1_MAX, DU1_MAX),
+    param(id::DU2_MAX, DU2_MAX),
+    param(id::Y1_MIN, Y1_MIN),
+    param(id::Y1_MAX, Y1_MAX),
+    param(id::Y2_MIN, Y2_MIN),
+    param(id::Y2_MAX, Y2_MAX),
+    param(id::CONSTRAIN_ALL_MOVES, CONSTRAIN_ALL_MOVES),
+    param(id::OBSERVER_WEIGHTING, OBSERVER_WEIGHTING),
+    param(id::WEIGHT_EXPONENT, WEIGHT_EXPONENT),
     Variable::string("model_file", MODEL_FILE)
         .parameter(Start::String(DEFAULT_MODEL_FILE))
         .describe("Design model: a 2x2 transfer-function TOML file in the FMU's resources/"),
@@ -316,28 +216,11 @@ static VARIABLES: [Variable; 42] = [
     Variable::real("dare_residual", DARE_RESIDUAL)
         .calculated_parameter()
         .describe("Relative residual of the observer Riccati solution"),
-    Variable::real("laguerre_a", LAGUERRE_A)
-        .parameter(Start::Real(0.0))
-        .describe(
-            "Pole a in [0, 1) of the Laguerre functions of the future moves (with laguerre_n > 0)",
-        ),
-    Variable::integer("laguerre_n", LAGUERRE_N)
-        .parameter(Start::Integer(0))
-        .range(0.0, 10000.0)
-        .describe(
-            "Laguerre functions per input (Wang 2009); 0 = the paper's pulse basis with Nc moves",
-        ),
-    Variable::boolean("start_periodic", START_PERIODIC)
-        .parameter(Start::Boolean(false))
-        .describe(
-            "Start the observer and u(-1) on the periodic steady state of the design model's loop for the built-in reference (needs reference_source = 0, start_at_rest = true)",
-        ),
-    Variable::integer("design_delay", DESIGN_DELAY)
-        .parameter(Start::Integer(0))
-        .range(0.0, MAX_DESIGN_DELAY as f64)
-        .describe(
-            "Samples d of input delay in the design model (0..100): design for a plant dead time of d*Ts",
-        ),
+    param(id::LAGUERRE_A, LAGUERRE_A),
+    param(id::LAGUERRE_N, LAGUERRE_N),
+    param(id::START_PERIODIC, START_PERIODIC),
+    param(id::DESIGN_DELAY, DESIGN_DELAY),
+    param(id::OBSERVER, OBSERVER),
 ];
 
 static UNITS: [Unit; 2] = [Unit::DEGREE, Unit::SECOND];
@@ -396,45 +279,24 @@ pub struct PrcController {
     running: Option<Running>,
 }
 
-fn lim(x: f64) -> f64 {
-    if x.abs() >= NO_LIMIT {
-        x.signum() * f64::INFINITY
-    } else {
-        x
-    }
-}
-
+/// The configuration from the parameter values, through the table of [`prc::params`]
+/// (each parameter's value reference found by its name in the variable table).
 fn config_from(v: &Values) -> Result<ControllerConfig, String> {
-    let int = |vr: u32, name: &str| -> Result<usize, String> {
-        usize::try_from(v.i(vr)).map_err(|_| format!("{name} = {} must be >= 0", v.i(vr)))
-    };
-    let form = form_from_code(v.i(INTERNAL_MODEL)).map_err(|e| e.to_string())?;
-    let weighting = weighting_from_code(v.i(OBSERVER_WEIGHTING), v.r(WEIGHT_EXPONENT))
-        .map_err(|e| e.to_string())?;
-    let basis = basis_from_code(v.i(LAGUERRE_N), v.r(LAGUERRE_A)).map_err(|e| e.to_string())?;
-    Ok(ControllerConfig {
-        ts: v.r(TS),
-        np: int(NP, "Np")?,
-        nc: int(NC, "Nc")?,
-        rc: v.r(RC),
-        rob: v.r(ROB),
-        period: v.r(PERIOD),
-        harmonics: int(HARMONICS, "harmonics")?,
-        form,
-        weighting,
-        limits: Limits {
-            u_min: vec![lim(v.r(U1_MIN)), lim(v.r(U2_MIN))],
-            u_max: vec![lim(v.r(U1_MAX)), lim(v.r(U2_MAX))],
-            du_max: vec![lim(v.r(DU1_MAX)), lim(v.r(DU2_MAX))],
-            y_min: vec![lim(v.r(Y1_MIN)), lim(v.r(Y2_MIN))],
-            y_max: vec![lim(v.r(Y1_MAX)), lim(v.r(Y2_MAX))],
-            all_moves: v.b(CONSTRAIN_ALL_MOVES),
-        },
-        basis,
-        start_at_rest: v.b(START_AT_REST),
-        start_periodic: v.b(START_PERIODIC),
-        design_delay: int(DESIGN_DELAY, "design_delay")?,
-    })
+    let mut set = ParamSet::default();
+    for (i, p) in PARAMS.iter().enumerate() {
+        let vr = VARIABLES
+            .iter()
+            .find(|var| var.name == p.name)
+            .expect("every parameter of prc::params is a variable")
+            .vr;
+        let value = match p.default {
+            Value::Real(_) => Value::Real(v.r(vr)),
+            Value::Integer(_) => Value::Integer(v.i(vr)),
+            Value::Boolean(_) => Value::Boolean(v.b(vr)),
+        };
+        set.set(i, value).map_err(|e| e.to_string())?;
+    }
+    set.to_config().map_err(|e| e.to_string())
 }
 
 impl PrcController {
@@ -463,38 +325,23 @@ impl PrcController {
                 tf.n_outputs()
             ));
         }
-        // Parameter errors first, named after the FMU variable, before any model work.
-        key.config.validate().map_err(|e| e.to_string())?;
-        let ss = ccf16(&tf).map_err(|e| format!("design model '{}': {e}", key.model_file))?;
-        let dm = DiscreteModel::new(&ss, key.config.ts).map_err(|e| e.to_string())?;
-        let mut blocks = Vec::with_capacity(dm.blocks.len());
-        let mut offset = 0;
-        for b in &dm.blocks {
-            blocks.push((offset, b.ad.nrows()));
-            offset += b.ad.nrows();
-        }
-        let mut ctrl = match source {
+        // Parameter errors first (named after the FMU variable), then the model work.
+        let ctrl = match source {
             ReferenceSource::Builtin => {
                 let (ts, period) = (key.config.ts, key.config.period);
-                Controller::design_with_reference(
-                    key.config.clone(),
-                    &dm.am,
-                    &dm.bm,
-                    &dm.cm,
-                    Some(&blocks),
-                    &|k, r| r.copy_from_slice(&pick_and_place(k, ts, period)),
-                )
+                let reference =
+                    |k, r: &mut [f64]| r.copy_from_slice(&pick_and_place(k, ts, period));
+                Controller::design_for(&tf, &key.config, Reference::Known(&reference))
             }
-            ReferenceSource::External => Controller::design_with_blocks(
-                key.config.clone(),
-                &dm.am,
-                &dm.bm,
-                &dm.cm,
-                Some(&blocks),
-                &key.r0,
-            ),
+            ReferenceSource::External => {
+                Controller::design_for(&tf, &key.config, Reference::Initial(&key.r0))
+            }
         }
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| match e {
+            DesignError::Model(e) => format!("design model '{}': {e}", key.model_file),
+            e => e.to_string(),
+        })?;
+        let mut ctrl = ctrl;
         let output_limits = ctrl.constraints().is_some_and(|c| c.has_output_limits());
         let mut running = Running {
             key: key.clone(),

@@ -5,9 +5,9 @@
 //! Usage: `closed_loop [periods=5] [rob=1e4] [harmonics=2] [internal_model=0]
 //!                    [observer_weighting=0] [weight_exponent=1] [gain=1] [u_max=1e300]`
 
-use prc::controller::{Controller, ControllerConfig, form_from_code, weighting_from_code};
-use prc::discretize::DiscreteModel;
+use prc::controller::{Controller, ControllerConfig, Reference};
 use prc::model::TfModel;
+use prc::params::{form_from_code, weighting_from_code};
 use prc::plant::{Plant, PlantParams};
 use prc::realization::ccf16;
 use prc::trajectory::pick_and_place;
@@ -35,10 +35,10 @@ fn main() {
     }
     cfg.form = form_from_code(form).expect("internal_model");
     cfg.weighting = weighting_from_code(weighting, exponent).expect("observer_weighting");
-    let ss = ccf16(&TfModel::arm()).expect("arm model");
-    let dm = DiscreteModel::new(&ss, cfg.ts).expect("ZOH");
     let r0 = pick_and_place(0, cfg.ts, cfg.period);
-    let mut ctrl = Controller::design(cfg.clone(), &dm.am, &dm.bm, &dm.cm, &r0).expect("design");
+    let mut ctrl =
+        Controller::design_for(&TfModel::arm(), &cfg, Reference::Initial(&r0)).expect("design");
+    let ss = ccf16(&TfModel::arm()).expect("arm model");
     let params = PlantParams {
         gain: vec![gain, gain],
         ..PlantParams::arm()

@@ -7,8 +7,7 @@
 
 use std::time::Instant;
 
-use prc::controller::{Controller, ControllerConfig};
-use prc::discretize::DiscreteModel;
+use prc::controller::{Controller, ControllerConfig, Reference};
 use prc::model::TfModel;
 use prc::plant::{Plant, PlantParams};
 use prc::realization::ccf16;
@@ -16,13 +15,10 @@ use prc::trajectory::pick_and_place;
 
 fn design(cfg: &ControllerConfig) -> (Controller, f64) {
     let started = Instant::now();
-    let ss = ccf16(&TfModel::arm()).expect("arm model");
-    let dm = DiscreteModel::new(&ss, cfg.ts).expect("ZOH");
     let (ts, period) = (cfg.ts, cfg.period);
     let reference = move |k: u64, r: &mut [f64]| r.copy_from_slice(&pick_and_place(k, ts, period));
     let ctrl =
-        Controller::design_with_reference(cfg.clone(), &dm.am, &dm.bm, &dm.cm, None, &reference)
-            .expect("design");
+        Controller::design_for(&TfModel::arm(), cfg, Reference::Known(&reference)).expect("design");
     (ctrl, started.elapsed().as_secs_f64() * 1e3)
 }
 

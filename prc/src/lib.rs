@@ -18,6 +18,7 @@ pub mod internal_model;
 pub mod model;
 pub mod mpc;
 pub mod observer;
+pub mod params;
 pub mod periodic;
 pub mod plant;
 pub mod realization;

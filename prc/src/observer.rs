@@ -14,6 +14,19 @@ use crate::internal_model::{InternalModel, InternalModelForm};
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
+/// Which observer estimates the disturbance (`observer`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ObserverForm {
+    /// The full-order predictor observer of the augmented model (eq. 19).
+    #[default]
+    Full,
+    /// The reduced-order disturbance observer (eqs. 9–13) in the form that tracks with y
+    /// only: the plant's transient is reconstructed by the model, the disturbance modes
+    /// are estimated through their steady-state output map
+    /// ([`crate::reduced_observer::predictor_form`]).
+    Reduced,
+}
+
 /// The observer's state weighting Q (R = rob·I in both cases).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum ObserverWeighting {

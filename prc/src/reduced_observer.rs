@@ -23,6 +23,7 @@
 
 use crate::dare::{DareError, DareOptions, solve_filter_dare};
 use crate::internal_model::InternalModel;
+use crate::observer::{ObserverDesign, ObserverError, ObserverWeighting, observer_q};
 use nalgebra::{DMatrix, DVector, DVectorView};
 use thiserror::Error;
 
@@ -49,6 +50,30 @@ pub enum ReducedObserverError {
     /// The filter DARE on (Ad, CmBm·Cd) failed (e.g. CmBm singular: ξ unobservable).
     #[error("reduced observer Riccati equation: {0}")]
     Dare(#[from] DareError),
+    /// The observer weighting does not fit the internal model.
+    #[error(transparent)]
+    Weighting(ObserverError),
+    /// The design model is not stable: its transient cannot be reconstructed open loop.
+    #[error(
+        "observer = 1 (reduced-order) needs a stable design model (it reconstructs the plant's transient from u alone), but the spectral radius of Am is {rho:.6} >= 1; use observer = 0"
+    )]
+    UnstableModel {
+        /// ρ(Am).
+        rho: f64,
+    },
+    /// The Sylvester equation Π Ad − Am Π = Bm Cd did not converge.
+    #[error(
+        "observer = 1 (reduced-order): the steady-state map of the disturbance modes (Sylvester equation Pi*Ad - Am*Pi = Bm*Cd) did not converge; use observer = 0"
+    )]
+    Sylvester,
+    /// The estimation error is unstable (cannot happen in exact arithmetic).
+    #[error(
+        "observer = 1 (reduced-order): the estimation error is unstable (spectral radius {rho:.6} >= 1); use observer = 0"
+    )]
+    Unstable {
+        /// ρ(Ao − Kob Co).
+        rho: f64,
+    },
 }
 
 /// The reduced-order observer of eqs. 20–21 with its state β̂.
@@ -107,19 +132,7 @@ impl ReducedObserver {
         let cmbm = cm * bm;
         let h = &cmbm * &im.cd;
         let q = DMatrix::identity(nd, nd);
-        let r = DMatrix::identity(p, p) * rob;
-        let sol = solve_filter_dare(&im.ad, &h, &q, &r, opts)?;
-        let ph = &sol.x * h.transpose();
-        let s = &h * &ph + &r;
-        let adph = &im.ad * &ph;
-        let kr_t = match s.clone().cholesky() {
-            Some(ch) => ch.solve(&adph.transpose()),
-            None => s
-                .lu()
-                .solve(&adph.transpose())
-                .ok_or(DareError::Singular { iteration: 0 })?,
-        };
-        let kr = kr_t.transpose();
+        let (kr, sol) = reduced_gain(&im.ad, &h, &q, rob, opts)?;
         let f = &im.ad - &kr * &h;
         Ok(Self {
             f_kr: &f * &kr,
@@ -177,6 +190,161 @@ impl ReducedObserver {
         self.beta_next.gemv(-1.0, &self.kr_cm_bm, &u, 1.0);
         std::mem::swap(&mut self.beta, &mut self.beta_next);
     }
+}
+
+/// Kr = Ad P Hᵀ (H P Hᵀ + R)⁻¹, the predictor gain of the pair (Ad, H) with state weight
+/// `q` and R = rob·I, P from the filter DARE (eq. 11; designed like Kob of eq. 19), with the
+/// DARE solution.
+pub fn reduced_gain(
+    ad: &DMatrix<f64>,
+    h: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    rob: f64,
+    opts: &DareOptions,
+) -> Result<(DMatrix<f64>, crate::dare::DareSolution), ReducedObserverError> {
+    if !(rob.is_finite() && rob > 0.0) {
+        return Err(ReducedObserverError::BadRob(rob));
+    }
+    let p = h.nrows();
+    let r = DMatrix::identity(p, p) * rob;
+    let sol = solve_filter_dare(ad, h, q, &r, opts)?;
+    let ph = &sol.x * h.transpose();
+    let s = h * &ph + &r;
+    let adph = ad * &ph;
+    let kr_t = match s.clone().cholesky() {
+        Some(ch) => ch.solve(&adph.transpose()),
+        None => s
+            .lu()
+            .solve(&adph.transpose())
+            .ok_or(DareError::Singular { iteration: 0 })?,
+    };
+    Ok((kr_t.transpose(), sol))
+}
+
+/// Π, n × (γ·m), the solution of the Sylvester equation Π Ad − Am Π = Bm Cd: the plant
+/// state Π ξ that the disturbance modes ξ hold in steady state (x = x̄ + Π ξ decouples the
+/// augmented model of eq. 5 into blockdiag(Am, Ad)). Solved per diagonal block A_b of Am
+/// (rows of Π_b) as (Adᵀ ⊗ I − I ⊗ A_b) vec Π_b = vec (Bm Cd)_b; unique when no
+/// eigenvalue of Am is one of Ad (ρ(Am) < 1 suffices). `None` if singular or inaccurate.
+pub fn steady_state_map(
+    am: &DMatrix<f64>,
+    bm: &DMatrix<f64>,
+    im: &InternalModel,
+) -> Option<DMatrix<f64>> {
+    let c = bm * &im.cd;
+    let nd = im.dim();
+    let mut pi = DMatrix::zeros(am.nrows(), nd);
+    for (off, size) in crate::controller::detect_blocks(am) {
+        let ab = am.view((off, off), (size, size));
+        let dim = size * nd;
+        let mut m = DMatrix::zeros(dim, dim);
+        for j in 0..nd {
+            for i in 0..nd {
+                let a = im.ad[(i, j)];
+                if a != 0.0 {
+                    for r in 0..size {
+                        m[(j * size + r, i * size + r)] += a;
+                    }
+                }
+            }
+            m.view_mut((j * size, j * size), (size, size))
+                .zip_apply(&ab, |x, y| *x -= y);
+        }
+        let rhs = DVector::from_iterator(
+            dim,
+            (0..nd)
+                .flat_map(|j| (0..size).map(move |r| (off + r, j)))
+                .map(|ix| c[ix]),
+        );
+        let x = m.lu().solve(&rhs)?;
+        for j in 0..nd {
+            for r in 0..size {
+                pi[(off + r, j)] = x[j * size + r];
+            }
+        }
+    }
+    let scale = pi.norm() * (im.ad.norm() + am.norm()) + c.norm();
+    let residual = (&pi * &im.ad - am * &pi - &c).norm();
+    (pi.iter().all(|v| v.is_finite()) && residual <= 1e-9 * scale.max(f64::MIN_POSITIVE))
+        .then_some(pi)
+}
+
+/// The reduced-order disturbance observer in the form that tracks with y only
+/// (docs/controller-math.md "Reduced-order observer"), as the equivalent gain of eq. 19.
+///
+/// In the coordinates x = x̄ + Π ξ ([`steady_state_map`]) the augmented model of eq. 5 is
+/// x̄(k+1) = Am x̄ + Bm u, ξ(k+1) = Ad ξ, e = y − r = Cm x̄ + H ξ with H = Cm Π. The
+/// transient x̄ is reconstructed by the model (no output injection), and ξ is estimated
+/// from ζ(k) = e(k) − Cm x̄̂(k) = H ξ(k) as in eqs. 9–11 (the paper's H = Cm Bm Cd of
+/// eq. 8 is replaced by the steady-state map Cm Π):
+///   ξ̂(k+1) = Ad ξ̂(k) + Kr (ζ(k) − H ξ̂(k)),  Kr = Ad P Hᵀ (H P Hᵀ + R)⁻¹,
+/// with P from the filter DARE of size γ·m (Q = the ξ block of the observer weighting,
+/// R = rob·I). Back in the coordinates of eq. 19 this is Kob = [Π Kr; Kr], and the
+/// estimation error is block triangular: eig(Am) ∪ eig(Ad − Kr H), stable whenever the
+/// design model is (ρ(Am) < 1, checked).
+///
+/// The returned design has `kob` = [Π Kr; Kr], `p` and `q` zero but for the ξ block
+/// (P, Qξ), `r` = rob·I and the DARE figures of Kr.
+pub fn predictor_form(
+    aug: &crate::augmented::AugmentedModel,
+    im: &InternalModel,
+    weighting: ObserverWeighting,
+    rob: f64,
+    opts: &DareOptions,
+) -> Result<ObserverDesign, ReducedObserverError> {
+    let (n, nd, p) = (aug.n, im.dim(), aug.p);
+    let nz = n + nd;
+    if aug.nz() != nz || aug.co.nrows() != p {
+        return Err(ReducedObserverError::Dimensions {
+            am: (n, n),
+            bm: (n, aug.bo.ncols()),
+            cm: (p, n),
+            im_m: im.m,
+        });
+    }
+    let am = aug.ao.view((0, 0), (n, n)).into_owned();
+    let bm = aug.bo.view((0, 0), (n, aug.bo.ncols())).into_owned();
+    let cm = aug.co.view((0, 0), (p, n)).into_owned();
+    let rho = spectral_radius(&am);
+    if rho.is_nan() || rho >= 1.0 {
+        return Err(ReducedObserverError::UnstableModel { rho });
+    }
+    let pi = steady_state_map(&am, &bm, im).ok_or(ReducedObserverError::Sylvester)?;
+    let h = &cm * &pi;
+    let q_xi = observer_q(weighting, 0, im).map_err(ReducedObserverError::Weighting)?;
+    // H = Cm Π is of the size of the DC gain: allow more Newton refinement steps.
+    let refine = DareOptions {
+        max_refinement_steps: opts.max_refinement_steps.max(10),
+        max_residual: opts.max_residual.max(1e-6),
+        ..*opts
+    };
+    let (kr, sol) = reduced_gain(&im.ad, &h, &q_xi, rob, &refine)?;
+    let mut kob = DMatrix::zeros(nz, p);
+    kob.view_mut((0, 0), (n, p)).copy_from(&(&pi * &kr));
+    kob.view_mut((n, 0), (nd, p)).copy_from(&kr);
+    let rho = spectral_radius(&(&aug.ao - &kob * &aug.co));
+    if rho.is_nan() || rho >= 1.0 {
+        return Err(ReducedObserverError::Unstable { rho });
+    }
+    let mut pz = DMatrix::zeros(nz, nz);
+    pz.view_mut((n, n), (nd, nd)).copy_from(&sol.x);
+    let mut qz = DMatrix::zeros(nz, nz);
+    qz.view_mut((n, n), (nd, nd)).copy_from(&q_xi);
+    Ok(ObserverDesign {
+        kob,
+        p: pz,
+        q: qz,
+        r: DMatrix::identity(p, p) * rob,
+        dare_iterations: sol.iterations,
+        dare_residual: sol.residual,
+    })
+}
+
+fn spectral_radius(a: &DMatrix<f64>) -> f64 {
+    a.complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
 }
 
 #[cfg(test)]

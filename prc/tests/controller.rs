@@ -150,7 +150,7 @@ fn validation_names_parameter_and_range() {
         );
     }
     // Integer codes of the FMU parameters.
-    use prc::controller::{form_from_code, weighting_from_code};
+    use prc::params::{form_from_code, weighting_from_code};
     assert_eq!(form_from_code(1), Ok(InternalModelForm::Modal));
     assert_eq!(form_from_code(2).unwrap_err().name, "internal_model");
     assert_eq!(

@@ -18,12 +18,10 @@ use prc::analysis::{
     Bound, C64, ClosedLoop, MarginOptions, Margins, Perturbation, SigmaPoint, frequency_grid,
     margins, sampled_plant,
 };
-use prc::controller::{
-    Controller, ControllerConfig, basis_from_code, form_from_code, weighting_from_code,
-};
-use prc::discretize::DiscreteModel;
+use prc::controller::{Controller, ControllerConfig, Reference};
 use prc::model::TfModel;
 use prc::mpc::InputBasis;
+use prc::params::{PARAMS, ParamSet};
 use prc::realization::{BlockStateSpace, ccf16};
 
 use crate::figures::{Panel, Series, Style, write_figure};
@@ -41,37 +39,10 @@ pub struct Setup {
     pub model: TfModel,
 }
 
-/// Controller parameters as FMU variables, applied on top of Table 1.
-#[derive(Clone, Debug)]
-struct Pending {
-    config: ControllerConfig,
-    form: i32,
-    weighting: i32,
-    exponent: f64,
-    laguerre_a: f64,
-    laguerre_n: i32,
-}
-
 fn parse_f64(name: &str, v: &str) -> Result<f64> {
     v.trim()
         .parse::<f64>()
         .map_err(|_| anyhow!("{name} = {v:?}: not a number"))
-}
-
-fn parse_usize(name: &str, v: &str) -> Result<usize> {
-    let x = parse_f64(name, v)?;
-    if x < 0.0 || x.fract() != 0.0 || x > 1e9 {
-        bail!("{name} = {v}: must be a non-negative integer");
-    }
-    Ok(x as usize)
-}
-
-fn parse_i32(name: &str, v: &str) -> Result<i32> {
-    let x = parse_f64(name, v)?;
-    if x.fract() != 0.0 || x.abs() > 1e9 {
-        bail!("{name} = {v}: must be an integer");
-    }
-    Ok(x as i32)
 }
 
 impl Setup {
@@ -99,14 +70,7 @@ impl Setup {
                 );
             }
         }
-        let mut p = Pending {
-            config: ControllerConfig::default(),
-            form: 0,
-            weighting: 0,
-            exponent: 1.0,
-            laguerre_a: 0.0,
-            laguerre_n: 0,
-        };
+        let mut p = ParamSet::default();
         for a in set {
             let (lhs, v) = a
                 .split_once('=')
@@ -118,7 +82,7 @@ impl Setup {
             match comp {
                 Some("ArmPlant") => s.set_plant(name, v)?,
                 Some("PrcController") | None => {
-                    if !p.set(name, v)? {
+                    if !set_controller(&mut p, name, v)? {
                         if comp.is_none() && s.set_plant(name, v).is_ok() {
                             continue;
                         }
@@ -139,11 +103,8 @@ impl Setup {
                     .with_context(|| format!("--plant {item:?}"))?;
             }
         }
-        p.config.form = form_from_code(p.form)?;
-        p.config.weighting = weighting_from_code(p.weighting, p.exponent)?;
-        p.config.basis = basis_from_code(p.laguerre_n, p.laguerre_a)?;
-        p.config.validate()?;
-        s.config = p.config;
+        s.config = p.to_config()?;
+        s.config.validate()?;
         Ok(s)
     }
 
@@ -168,46 +129,11 @@ impl Setup {
     /// The FMU parameter assignments (`PrcController.x=v`, `ArmPlant.x=v`) that set up the
     /// same loop in a co-simulation.
     pub fn fmu_settings(&self) -> Vec<String> {
-        let c = &self.config;
-        let d = ControllerConfig::default();
-        let mut out = Vec::new();
-        let mut push = |n: &str, v: String| out.push(format!("PrcController.{n}={v}"));
-        if c.ts != d.ts {
-            push("Ts", c.ts.to_string());
-        }
-        if c.np != d.np {
-            push("Np", c.np.to_string());
-        }
-        if c.nc != d.nc {
-            push("Nc", c.nc.to_string());
-        }
-        if c.rc != d.rc {
-            push("rc", c.rc.to_string());
-        }
-        if c.rob != d.rob {
-            push("rob", c.rob.to_string());
-        }
-        if c.period != d.period {
-            push("period", c.period.to_string());
-        }
-        if c.harmonics != d.harmonics {
-            push("harmonics", c.harmonics.to_string());
-        }
-        if c.form != d.form {
-            push("internal_model", "1".into());
-        }
-        if let prc::observer::ObserverWeighting::Harmonic { exponent } = c.weighting {
-            push("observer_weighting", "1".into());
-            if exponent != 1.0 {
-                push("weight_exponent", exponent.to_string());
-            }
-        }
-        if let InputBasis::Laguerre { a, terms } = c.basis {
-            push("laguerre_n", terms.to_string());
-            if a != 0.0 {
-                push("laguerre_a", a.to_string());
-            }
-        }
+        let mut out: Vec<String> = ParamSet::from_config(&self.config)
+            .changed()
+            .into_iter()
+            .map(|(n, v)| format!("PrcController.{n}={v}"))
+            .collect();
         for (j, g) in self.pert.gain.iter().enumerate() {
             if *g != 1.0 {
                 out.push(format!("ArmPlant.gain{}={g}", j + 1));
@@ -223,49 +149,27 @@ impl Setup {
     }
 }
 
-impl Pending {
-    /// Applies one PrcController parameter; `false` if there is no such parameter.
-    fn set(&mut self, name: &str, v: &str) -> Result<bool> {
-        let c = &mut self.config;
-        match name {
-            "Ts" => c.ts = parse_f64(name, v)?,
-            "Np" => c.np = parse_usize(name, v)?,
-            "Nc" => c.nc = parse_usize(name, v)?,
-            "rc" => c.rc = parse_f64(name, v)?,
-            "rob" => c.rob = parse_f64(name, v)?,
-            "period" => c.period = parse_f64(name, v)?,
-            "harmonics" => c.harmonics = parse_usize(name, v)?,
-            "internal_model" => self.form = parse_i32(name, v)?,
-            "observer_weighting" => self.weighting = parse_i32(name, v)?,
-            "weight_exponent" => self.exponent = parse_f64(name, v)?,
-            "laguerre_a" => self.laguerre_a = parse_f64(name, v)?,
-            "laguerre_n" => self.laguerre_n = parse_i32(name, v)?,
-            "start_at_rest" | "reference_source" | "model_file" => {}
-            "u1_min"
-            | "u1_max"
-            | "u2_min"
-            | "u2_max"
-            | "du1_max"
-            | "du2_max"
-            | "y1_min"
-            | "y1_max"
-            | "y2_min"
-            | "y2_max"
-            | "constrain_all_moves" => {
-                log::warn!("{name}: limits are ignored by the analysis (the unconstrained loop)");
-            }
-            _ => return Ok(false),
-        }
-        Ok(true)
+/// Applies one PrcController parameter through the table of [`prc::params`]; `false` if
+/// there is no such parameter. The FMU-only `reference_source` and `model_file` are
+/// ignored, the limits are set but the analysis is of the unconstrained loop.
+fn set_controller(p: &mut ParamSet, name: &str, v: &str) -> Result<bool> {
+    if matches!(name, "reference_source" | "model_file") {
+        return Ok(true);
     }
+    if !p.set_str(name, v)? {
+        return Ok(false);
+    }
+    if PARAMS.iter().any(|q| q.name == name && q.is_limit()) {
+        log::warn!("{name}: limits are ignored by the analysis (the unconstrained loop)");
+    }
+    Ok(true)
 }
 
 /// The designed controller and the continuous model of the true plant.
 pub fn design(setup: &Setup) -> Result<(Controller, BlockStateSpace, Duration)> {
     let ss = ccf16(&setup.model)?;
     let t = Instant::now();
-    let dm = DiscreteModel::new(&ss, setup.config.ts)?;
-    let ctrl = Controller::design(setup.config.clone(), &dm.am, &dm.bm, &dm.cm, &[0.0; 2])?;
+    let ctrl = Controller::design_for(&setup.model, &setup.config, Reference::Initial(&[0.0; 2]))?;
     Ok((ctrl, ss, t.elapsed()))
 }
 

@@ -256,27 +256,16 @@ fn table1(rob: f64, gain: f64) -> Setup {
     s
 }
 
-/// The recommended robust configuration of SPEC §7.
-pub fn robust_config() -> ControllerConfig {
-    ControllerConfig {
-        form: InternalModelForm::Modal,
-        harmonics: 40,
-        weighting: ObserverWeighting::Harmonic { exponent: 1.0 },
-        ..ControllerConfig::default()
-    }
-}
-
 fn robust(gain: f64, dead_time: f64) -> Setup {
     let mut s = Setup::table1();
-    s.config = robust_config();
+    s.config = ControllerConfig::robust();
     s.pert = Perturbation::uniform(2, gain, dead_time);
     s
 }
 
 fn modal(k: usize) -> Setup {
     let mut s = Setup::table1();
-    s.config.form = InternalModelForm::Modal;
-    s.config.harmonics = k;
+    s.config = ControllerConfig::modal(k);
     s
 }
 
@@ -1337,7 +1326,8 @@ fn tuning_variants() -> Vec<(&'static str, Tweak)> {
 /// Mean time per `Controller::step` [µs] over 3 periods of the nominal loop, unconstrained
 /// and with rate limits |Δu| ≤ 2 (QP when binding); the best of 3 repetitions.
 fn step_times(cfg: &ControllerConfig) -> Result<(f64, f64)> {
-    let ss = prc::realization::ccf16(&prc::model::TfModel::arm())?;
+    let arm = prc::model::TfModel::arm();
+    let ss = prc::realization::ccf16(&arm)?;
     let dm = prc::discretize::DiscreteModel::new(&ss, cfg.ts)?;
     let plant = prc::closed_loop::DiscretePlant::new(dm.am.clone(), dm.bm.clone(), dm.cm.clone());
     let r0 = prc::trajectory::pick_and_place(0, cfg.ts, cfg.period);
@@ -1359,7 +1349,11 @@ fn step_times(cfg: &ControllerConfig) -> Result<(f64, f64)> {
             limits,
             ..cfg.clone()
         };
-        let ctrl0 = prc::controller::Controller::design(c, &dm.am, &dm.bm, &dm.cm, &r0)?;
+        let ctrl0 = prc::controller::Controller::design_for(
+            &arm,
+            &c,
+            prc::controller::Reference::Initial(&r0),
+        )?;
         for _ in 0..3 {
             let mut ctrl = ctrl0.clone();
             let mut x = x0.clone();

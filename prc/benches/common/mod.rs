@@ -6,7 +6,7 @@
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT};
 use nalgebra::{DMatrix, DVector};
 use prc::constraints::{Limits, QpStatus};
-use prc::controller::{Controller, ControllerConfig, ControllerState};
+use prc::controller::{Controller, ControllerConfig, ControllerState, Reference};
 use prc::discretize::DiscreteModel;
 use prc::model::TfModel;
 use prc::realization::ccf16;
@@ -33,49 +33,19 @@ pub fn reference(k: u64) -> [f64; 2] {
     prc::trajectory::pick_and_place(k, TS, 20.0)
 }
 
-/// The whole design at initialization, as the FMU does it: realization, ZOH, internal
-/// model, DARE, MPC gain, QP set-up.
+/// The whole design at initialization, as the FMU does it ([`Controller::design_for`]):
+/// realization, ZOH, internal model, DARE, MPC gain, QP set-up.
 pub fn design_from_scratch(cfg: &ControllerConfig) -> Controller {
-    let ss = ccf16(&TfModel::arm()).expect("arm model");
-    let dm = DiscreteModel::new(&ss, cfg.ts).expect("ZOH");
-    let mut blocks = Vec::new();
-    let mut off = 0;
-    for b in &dm.blocks {
-        blocks.push((off, b.ad.nrows()));
-        off += b.ad.nrows();
-    }
-    Controller::design_with_blocks(
-        cfg.clone(),
-        &dm.am,
-        &dm.bm,
-        &dm.cm,
-        Some(&blocks),
-        &reference(0),
-    )
-    .expect("design")
+    Controller::design_for(&TfModel::arm(), cfg, Reference::Initial(&reference(0))).expect("design")
 }
 
-/// [`design_from_scratch`] through `design_with_reference` with the built-in reference,
-/// as the FMU does it (needed for `start_periodic`).
+/// [`design_from_scratch`] with the built-in reference known for all k, as the FMU does
+/// it (needed for `start_periodic`).
 pub fn design_with_reference_from_scratch(cfg: &ControllerConfig) -> Controller {
-    let ss = ccf16(&TfModel::arm()).expect("arm model");
-    let dm = DiscreteModel::new(&ss, cfg.ts).expect("ZOH");
-    let mut blocks = Vec::new();
-    let mut off = 0;
-    for b in &dm.blocks {
-        blocks.push((off, b.ad.nrows()));
-        off += b.ad.nrows();
-    }
     let (ts, period) = (cfg.ts, cfg.period);
-    Controller::design_with_reference(
-        cfg.clone(),
-        &dm.am,
-        &dm.bm,
-        &dm.cm,
-        Some(&blocks),
-        &|k, r| r.copy_from_slice(&prc::trajectory::pick_and_place(k, ts, period)),
-    )
-    .expect("design")
+    let reference =
+        |k, r: &mut [f64]| r.copy_from_slice(&prc::trajectory::pick_and_place(k, ts, period));
+    Controller::design_for(&TfModel::arm(), cfg, Reference::Known(&reference)).expect("design")
 }
 
 /// A recorded closed loop (nominal arm = design model, pick-and-place reference): the

@@ -1,10 +1,11 @@
-//! Controller parameters ([`ControllerConfig`]), their validation with errors naming the
-//! FMU variable ([`ConfigError`]), and the maps from the FMU's integer codes.
+//! Controller parameters ([`ControllerConfig`]) and their validation with errors naming the
+//! parameter ([`ConfigError`]); the names, integer codes and defaults are in
+//! [`crate::params`].
 
 use crate::constraints::Limits;
 use crate::internal_model::InternalModelForm;
 use crate::mpc::InputBasis;
-use crate::observer::ObserverWeighting;
+use crate::observer::{ObserverForm, ObserverWeighting};
 use thiserror::Error;
 
 /// An invalid controller parameter. `name` is the FMU variable name (`Ts`, `Np`, `Nc`,
@@ -67,6 +68,9 @@ pub struct ControllerConfig {
     /// Samples d of input delay carried by the design model (`design_delay`, at most
     /// [`MAX_DESIGN_DELAY`]): xm' = [xm; ũ(k−1); …; ũ(k−d)].
     pub design_delay: usize,
+    /// The observer (`observer`: 0 full-order predictor of eq. 19, 1 reduced-order of
+    /// eqs. 20–21 in the form that tracks, [`crate::reduced_observer`]).
+    pub observer: ObserverForm,
 }
 
 /// Largest `design_delay` [samples]: every sample of delay adds m states to the design
@@ -90,6 +94,7 @@ impl Default for ControllerConfig {
             start_at_rest: true,
             start_periodic: false,
             design_delay: 0,
+            observer: ObserverForm::Full,
         }
     }
 }
@@ -212,61 +217,5 @@ impl ControllerConfig {
     /// N = period/Ts samples per period (call [`ControllerConfig::validate`] first).
     pub fn period_samples(&self) -> Option<usize> {
         self.period_samples_checked().ok()
-    }
-}
-
-/// `internal_model` (FMU Integer) → form: 0 companion, 1 modal.
-pub fn form_from_code(code: i32) -> Result<InternalModelForm, ConfigError> {
-    match code {
-        0 => Ok(InternalModelForm::Companion),
-        1 => Ok(InternalModelForm::Modal),
-        _ => Err(ConfigError::invalid(
-            "internal_model",
-            code,
-            "0 (companion) or 1 (modal)",
-        )),
-    }
-}
-
-/// `observer_weighting` (FMU Integer) and `weight_exponent` → weighting: 0 identity
-/// (paper), 1 harmonic (SPEC §7; the exponent must be finite).
-pub fn weighting_from_code(code: i32, exponent: f64) -> Result<ObserverWeighting, ConfigError> {
-    match code {
-        0 => Ok(ObserverWeighting::Identity),
-        1 if exponent.is_finite() => Ok(ObserverWeighting::Harmonic { exponent }),
-        1 => Err(ConfigError::invalid(
-            "weight_exponent",
-            exponent,
-            "a finite real number",
-        )),
-        _ => Err(ConfigError::invalid(
-            "observer_weighting",
-            code,
-            "0 (identity, paper) or 1 (harmonic, needs internal_model = 1)",
-        )),
-    }
-}
-
-/// `laguerre_n` (FMU Integer) and `laguerre_a` → basis: n = 0 the pulse basis of eq. 16
-/// with Nc moves (a must then be 0), n ≥ 1 that many Laguerre functions per input with
-/// pole a ∈ [0, 1) (Wang 2009).
-pub fn basis_from_code(n: i32, a: f64) -> Result<InputBasis, ConfigError> {
-    match n {
-        0 if a == 0.0 => Ok(InputBasis::Pulse),
-        0 => Err(ConfigError::invalid(
-            "laguerre_a",
-            a,
-            "0 while laguerre_n = 0 (the pulse basis); set laguerre_n >= 1 for Laguerre functions",
-        )),
-        n if n > 0 && (0.0..1.0).contains(&a) => Ok(InputBasis::Laguerre {
-            a,
-            terms: n as usize,
-        }),
-        n if n > 0 => Err(ConfigError::invalid("laguerre_a", a, "in [0, 1)")),
-        _ => Err(ConfigError::invalid(
-            "laguerre_n",
-            n,
-            ">= 0 (0 = pulse basis with Nc moves, N >= 1 Laguerre functions per input)",
-        )),
     }
 }

@@ -1,5 +1,6 @@
 //! The whole observer-based predictive repetitive controller as the FMU runs it:
-//! [`ControllerConfig`] → [`Controller::design`] (all design work) → [`Controller::step`]
+//! [`ControllerConfig`] → [`Controller::design_for`] (model → realization → ZOH → all
+//! design work; or [`Controller::design`] from sampled matrices) → [`Controller::step`]
 //! (the allocation-free per-sample loop).
 //!
 //! Per sample (SPEC §4; paper eq. 19 and sec. 3): the controller holds ẑ(k) and its output
@@ -15,22 +16,21 @@ use crate::constraints::{ConstrainedMpc, ConstraintError, QpStatus};
 use crate::dare::DareOptions;
 use crate::internal_model::{InternalModel, InternalModelError, InternalModelForm};
 use crate::mpc::{Mpc, MpcError};
-use crate::observer::{ObserverDesign, ObserverError, design_observer};
+use crate::observer::{ObserverDesign, ObserverError, ObserverForm, design_observer};
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
 mod access;
 mod blocks;
 mod config;
+mod entry;
 mod start;
 
 pub use blocks::detect_blocks;
 use blocks::{check_blocks, pack_blocks};
 
-pub use config::{
-    ConfigError, ControllerConfig, MAX_DESIGN_DELAY, basis_from_code, form_from_code,
-    weighting_from_code,
-};
+pub use config::{ConfigError, ControllerConfig, MAX_DESIGN_DELAY};
+pub use entry::Reference;
 pub use start::PeriodicStart;
 
 /// Why the controller cannot be designed.
@@ -54,9 +54,18 @@ pub enum DesignError {
     /// Observer (including a failed Riccati equation).
     #[error(transparent)]
     Observer(#[from] ObserverError),
+    /// The transfer-function model cannot be realized ([`Controller::design_for`]).
+    #[error("{0}")]
+    Model(String),
+    /// The ZOH discretization failed ([`Controller::design_for`]).
+    #[error(transparent)]
+    Discretize(#[from] crate::discretize::DiscretizeError),
     /// Predictive controller.
     #[error(transparent)]
     Mpc(#[from] MpcError),
+    /// Reduced-order observer (`observer = 1`).
+    #[error(transparent)]
+    ReducedObserver(#[from] crate::reduced_observer::ReducedObserverError),
     /// Constrained move set-up.
     #[error(transparent)]
     Constraint(#[from] ConstraintError),
@@ -322,13 +331,17 @@ impl Controller {
         let n = amd.nrows();
         let im = InternalModel::new(config.form, config.harmonics, period_samples, m)?;
         let aug = AugmentedModel::new(amd, bmd, cmd, &im)?;
-        let obs = design_observer(
-            &aug,
-            &im,
-            config.weighting,
-            config.rob,
-            &DareOptions::default(),
-        )?;
+        let opts = DareOptions::default();
+        let obs = match config.observer {
+            ObserverForm::Full => design_observer(&aug, &im, config.weighting, config.rob, &opts)?,
+            ObserverForm::Reduced => crate::reduced_observer::predictor_form(
+                &aug,
+                &im,
+                config.weighting,
+                config.rob,
+                &opts,
+            )?,
+        };
         let mpc = Mpc::new(amd, bmd, cmd, config.np, config.nc, config.rc, config.basis)?;
         let constrained = ConstrainedMpc::new(&mpc, &im, &config.limits)?;
 

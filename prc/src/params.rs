@@ -602,8 +602,16 @@ mod tests {
 
     #[test]
     fn defaults_are_table1_and_round_trip() {
-        let d = ParamSet::default();
-        assert_eq!(d.to_config().unwrap(), ControllerConfig::default());
+        // The defaults are Table 1 with explicit "no limit" entries (±inf per channel).
+        let d = ParamSet::default().to_config().unwrap();
+        assert_eq!(d.limits.u_max, vec![f64::INFINITY; 2]);
+        assert_eq!(
+            ControllerConfig {
+                limits: Limits::none(),
+                ..d
+            },
+            ControllerConfig::default()
+        );
         for c in [
             ControllerConfig::default(),
             ControllerConfig::robust(),

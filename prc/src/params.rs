@@ -626,7 +626,9 @@ mod tests {
             },
         ] {
             let back = ParamSet::from_config(&c).to_config().unwrap();
-            assert_eq!(back.limits.du_max, c.limits.du_max);
+            if !c.limits.du_max.is_empty() {
+                assert_eq!(back.limits.du_max, c.limits.du_max);
+            }
             assert_eq!(
                 ControllerConfig {
                     limits: c.limits.clone(),

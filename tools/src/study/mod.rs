@@ -127,22 +127,14 @@ fn table1(rob: f64, gain: f64) -> Setup {
 
 /// The recommended robust configuration (`systems/robust.toml`).
 pub fn robust_config() -> ControllerConfig {
-    ControllerConfig {
-        form: InternalModelForm::Modal,
-        harmonics: 40,
-        weighting: ObserverWeighting::Harmonic { exponent: 0.5 },
-        rob: 1e5,
-        start_periodic: true,
-        ..ControllerConfig::default()
-    }
+    ControllerConfig::recommended()
 }
 
 /// The robust configuration before the re-tuning (rob 1e4, w_k = 1/k).
 pub fn robust_v1_config() -> ControllerConfig {
     ControllerConfig {
-        weighting: ObserverWeighting::Harmonic { exponent: 1.0 },
-        rob: 1e4,
-        ..robust_config()
+        start_periodic: true,
+        ..ControllerConfig::robust()
     }
 }
 

@@ -10,8 +10,10 @@
 //! set is there to be chosen (`cosim run ArmPrc.ssp --parameter-set robust`, or fmpy's
 //! `read_ssv` + `simulate_ssp(parameter_set=...)`).
 //!
-//! Boolean parameters are left out of the sets: fmpy's SSP master sets a Boolean from its
-//! text as `value != 0.0`, which is true for `"false"`. The XML is written with
+//! Boolean parameters at their defaults are left out of the sets, and a set may only
+//! switch a Boolean on: fmpy's SSP master sets a Boolean from its text as
+//! `value != 0.0`, which is true for `"false"` too, so only `true` means the same to every
+//! reader. The XML is written with
 //! `quick-xml`; the archive is as deterministic as the FMUs' (sorted entries, fixed
 //! timestamps).
 
@@ -78,6 +80,8 @@ pub enum SetValue {
     Real(f64),
     /// `ssv:Integer`.
     Integer(i64),
+    /// `ssv:Boolean` (only `true` is written; see the module documentation).
+    Boolean(bool),
 }
 
 /// A named parameter set of PrcController parameters.
@@ -136,7 +140,10 @@ pub fn from_system_file(base: &ParameterSet, name: &str, toml_text: &str) -> Res
         let value = match v {
             toml::Value::Float(x) => SetValue::Real(*x),
             toml::Value::Integer(i) => SetValue::Integer(*i),
-            other => bail!("PrcController.{k} = {other}: only numbers are written"),
+            toml::Value::Boolean(true) => SetValue::Boolean(true),
+            other => bail!(
+                "PrcController.{k} = {other}: only numbers and `true` are written (fmpy's SSP master reads every Boolean as true)"
+            ),
         };
         // A Real parameter given as an integer stays a Real.
         let value = match (set.values.iter().find(|(n, _)| n == k), value) {
@@ -185,6 +192,7 @@ pub fn ssv_xml(set: &ParameterSet) -> io::Result<Vec<u8>> {
                                 let (tag, text) = match value {
                                     SetValue::Real(x) => ("ssv:Real", real_text(*x)),
                                     SetValue::Integer(i) => ("ssv:Integer", i.to_string()),
+                                    SetValue::Boolean(b) => ("ssv:Boolean", b.to_string()),
                                 };
                                 w.create_element(tag)
                                     .with_attribute(("value", text.as_str()))

@@ -1,4 +1,4 @@
-"""Issue 7 (the study) at the FMU level: the key facts through the two FMUs in the fmpy
+"""The study at the FMU level: the key facts through the two FMUs in the fmpy
 reference master (tests/fmpy_master.py, independent of the Rust master), the Laguerre
 parameters, and the `prc-fmu analyze` / `prc-fmu study` commands.
 

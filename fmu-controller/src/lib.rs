@@ -1,5 +1,5 @@
 //! PrcController: the observer-based predictive repetitive controller of the paper as an
-//! FMI 2.0 co-simulation FMU (SPEC §3–§5, §7). The control law is
+//! FMI 2.0 co-simulation FMU (docs/interface.md §3–§5, §7). The control law is
 //! `prc::controller::Controller`; this crate holds the variable table, the reference
 //! source, the design-model loading and the sampling semantics of `fmi2DoStep`.
 
@@ -109,7 +109,7 @@ pub mod vr {
 
 use vr::*;
 
-/// "No limit" (SPEC §5: defaults mean unconstrained; any |value| ≥ 1e300 or ±inf), and
+/// "No limit" (docs/interface.md §5: defaults mean unconstrained; any |value| ≥ 1e300 or ±inf), and
 /// the largest Np, Nc and harmonics K (beyond, fmi2SetInteger refuses, naming the range):
 /// see [`prc::params`].
 pub use prc::params::{MAX_HARMONICS, MAX_NC, MAX_NP, NO_LIMIT};

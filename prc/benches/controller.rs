@@ -1,4 +1,4 @@
-//! Per-sample cost of `Controller::step` (issue 6), each fast path beside its baseline in
+//! Per-sample cost of `Controller::step`, each fast path beside its baseline in
 //! the same group so the ratio comes from one run:
 //!
 //! - `unconstrained_k2`: Table 1 (companion, K = 2) — `fast` vs `baseline_fresh_dynamic`
@@ -8,7 +8,7 @@
 //!   `baseline_fresh_clarabel` (the full 12-variable QP, a new Clarabel solver every step);
 //! - `amplitude80_all_moves`: the same limits on all Nc moves (full 12-variable, 24-row
 //!   QP) — `fast` vs `baseline_fresh_clarabel`;
-//! - `robust_k40`: SPEC §7 robust mode (modal, K = 40, 206 states) — `fast` vs
+//! - `robust_k40`: docs/interface.md §7 robust mode (modal, K = 40, 206 states) — `fast` vs
 //!   `baseline_dense_preallocated` (dense 206×206 Ao gemv, no allocation).
 //!
 //! Each iteration is one step of a recorded closed loop, replayed from its start (the

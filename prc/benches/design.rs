@@ -1,4 +1,4 @@
-//! Cost of the design at initialization (issue 6): realization (ccf16), ZOH, internal
+//! Cost of the design at initialization: realization (ccf16), ZOH, internal
 //! model, augmented model, filter DARE + Kob, MPC gain and the at-rest start, i.e. what
 //! `fmi2ExitInitializationMode` of the controller FMU does with a built-in reference; and
 //! the same with the periodic start (`start_periodic`: the lifted one-period map).

@@ -172,7 +172,7 @@ pub enum QpStatus {
 }
 
 impl QpStatus {
-    /// Integer code of `qp_status` (SPEC §5).
+    /// Integer code of `qp_status` (docs/interface.md §5).
     pub fn code(self) -> i32 {
         match self {
             QpStatus::Unconstrained => 0,
@@ -278,7 +278,7 @@ enum Row {
 /// Solver settings: presolve must be off or Clarabel refuses data updates; tolerances
 /// tighter than the defaults (1e-8) so that the first move is accurate to ~1e-8.
 ///
-/// Tuned for these small QPs (issue 6, measured with callgrind on the arm with amplitude
+/// Tuned for these small QPs (measured with callgrind on the arm with amplitude
 /// limits, `examples/step_probe.rs`): no iterative refinement of the KKT solves (−18 %
 /// instructions per solve, same number of interior-point iterations) and a step to 99.9 %
 /// of the distance to the cone boundary instead of 99 % (≈ 12 % fewer iterations).

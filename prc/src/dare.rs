@@ -1,5 +1,5 @@
 //! Discrete algebraic Riccati equation by the structure-preserving doubling algorithm
-//! (SDA; Chu, Fan, Lin & Wang 2004), SPEC §3.
+//! (SDA; Chu, Fan, Lin & Wang 2004), docs/interface.md §3.
 //!
 //! Control form, as used for an LQ gain:
 //!   X = AᵀXA − AᵀXB (R + BᵀXB)⁻¹ BᵀXA + Q.
@@ -10,7 +10,7 @@
 //! symplectic pencil, which nalgebra cannot do reliably for n ≈ 200), it converges
 //! quadratically — the error after k steps is O(ρ^(2^k)) with ρ the closed-loop spectral
 //! radius, so even ρ = 0.9999 takes only ~20 steps — and it does not need Q > 0
-//! (the robust observer weighting of SPEC §7 is zero on the plant states).
+//! (the robust observer weighting of docs/interface.md §7 is zero on the plant states).
 //!
 //! With G = B R⁻¹ Bᵀ, the DARE reads X = Aᵀ X (I + G X)⁻¹ A + Q and SDA iterates
 //!   A₀ = A, G₀ = G, H₀ = Q,

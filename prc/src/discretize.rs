@@ -1,4 +1,4 @@
-//! Exact zero-order-hold discretization (SPEC §2, steps 6–7).
+//! Exact zero-order-hold discretization (docs/interface.md §2, steps 6–7).
 //!
 //! Each ccf16 block is discretized on its own: the blocks are small (≤ 13×13 with
 //! the input column) and well scaled, while the dense 44-state matrix exponential
@@ -88,7 +88,7 @@ pub struct DiscreteBlock {
     pub c: RowDVector<f64>,
 }
 
-/// The sampled model (Am, Bm, Cm) of SPEC §2 step 7, with its blocks.
+/// The sampled model (Am, Bm, Cm) of docs/interface.md §2 step 7, with its blocks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DiscreteModel {
     /// Sampling interval [s].
@@ -104,7 +104,7 @@ pub struct DiscreteModel {
 }
 
 impl DiscreteModel {
-    /// ZOH-discretizes every block of `model` with interval `h` (SPEC §2 step 6) and
+    /// ZOH-discretizes every block of `model` with interval `h` (docs/interface.md §2 step 6) and
     /// stacks them (step 7).
     pub fn new(model: &BlockStateSpace, h: f64) -> Result<DiscreteModel, DiscretizeError> {
         if !(h.is_finite() && h > 0.0) {

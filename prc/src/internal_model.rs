@@ -1,5 +1,5 @@
 //! The internal model of the periodic signal: D(z⁻¹) for K harmonics (paper eq. 4, 24;
-//! SPEC §3), as a state-space pair (Ad, Cd) with µ = Cd ξ, ξ(k+1) = Ad ξ(k).
+//! docs/interface.md §3), as a state-space pair (Ad, Cd) with µ = Cd ξ, ξ(k+1) = Ad ξ(k).
 //!
 //! D(z⁻¹) = (1 − z⁻¹) · Π_{k=1..K} (1 − 2cos(2πk/N) z⁻¹ + z⁻²) has its roots at
 //! z = 1 and z = e^{±i 2πk/N}: a constant plus K harmonics of a period of N samples.
@@ -27,7 +27,7 @@ pub enum InternalModelForm {
 /// Why an internal model cannot be built.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum InternalModelError {
-    /// K = 0 would be a pure integrator, which the SPEC does not allow (K ≥ 1).
+    /// K = 0 would be a pure integrator, which docs/interface.md does not allow (K ≥ 1).
     #[error("harmonics = {0}: at least one harmonic is required (harmonics >= 1)")]
     NoHarmonics(usize),
     /// The period must hold at least 3 samples.

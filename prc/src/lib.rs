@@ -1,6 +1,7 @@
 //! Control and model math of prc-fmu, free of any FMI code.
 //!
-//! The modules follow the paper (see `../shared/paper/`) and SPEC.md:
+//! The modules follow the paper (*Observer-based predictive repetitive control*) and the
+//! interface contract in docs/interface.md:
 //! the plant side (`model` → `realization` → `discretize` → `plant`), the
 //! controller side (`internal_model` → `augmented` → `dare` → `observer`, `mpc`,
 //! `constraints`, `controller`) and the built-in reference (`trajectory`).

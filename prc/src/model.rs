@@ -1,4 +1,4 @@
-//! Transfer-function model data (SPEC §2), read from TOML.
+//! Transfer-function model data (docs/interface.md §2), read from TOML.
 //!
 //! A model is a p×m matrix of strictly proper SISO transfer functions
 //! `G_ij(s) = b(s)/a(s)` (output i, input j), coefficients in descending powers
@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 use toml::{Table, Value};
 
-/// The embedded arm model of paper eq. (23) (SPEC §2).
+/// The embedded arm model of paper eq. (23) (docs/interface.md §2).
 const ARM_TOML: &str = include_str!("../../models/arm.toml");
 
 /// A SISO transfer function `b(s)/a(s)`, coefficients in descending powers of s.
@@ -207,7 +207,7 @@ impl TransferFunction {
     }
 
     /// Numerator left-padded (or stripped of leading zeros) to n+1 coefficients
-    /// (SPEC §2 step 1); `b[0] = 0` for a strictly proper element.
+    /// (docs/interface.md §2 step 1); `b[0] = 0` for a strictly proper element.
     ///
     /// Only meaningful for a checked element (numerator degree < n).
     pub fn padded_num(&self) -> Vec<f64> {

@@ -1,4 +1,4 @@
-//! The full-order predictor observer of the augmented model (paper eq. 6, 19; SPEC §3, §7):
+//! The full-order predictor observer of the augmented model (paper eq. 6, 19; docs/interface.md §3, §7):
 //!
 //!   ẑ(k+1) = Ao ẑ(k) + Bo u(k) + Kob (y(k) − r(k) − Co ẑ(k)),
 //!
@@ -33,7 +33,7 @@ pub enum ObserverWeighting {
     /// The paper's Qob = I (Table 1). Depends on the state coordinates of the realization.
     #[default]
     Identity,
-    /// SPEC §7 harmonic weighting (modal internal model only):
+    /// docs/interface.md §7 harmonic weighting (modal internal model only):
     /// Q = blockdiag(0_n, diag(w0, w1, w1, …, wK, wK) ⊗ I_m), w0 = 1, w_k = 1/k^p.
     /// It weights only the disturbance model, so it is independent of the plant's
     /// realization; the decreasing weights keep the high harmonics' observer slow.
@@ -125,7 +125,7 @@ pub fn observer_q(
 }
 
 /// Designs Kob for the augmented model `aug` (built from `im`) with weighting `weighting`
-/// and R = rob·I (eq. 6, 19; SPEC §3, §7).
+/// and R = rob·I (eq. 6, 19; docs/interface.md §3, §7).
 pub fn design_observer(
     aug: &AugmentedModel,
     im: &InternalModel,

@@ -15,7 +15,7 @@ use crate::internal_model::InternalModelForm;
 use crate::mpc::InputBasis;
 use crate::observer::{ObserverForm, ObserverWeighting};
 
-/// "No limit": any |limit| ≥ 1e300 (or ±inf) means unconstrained (SPEC §5).
+/// "No limit": any |limit| ≥ 1e300 (or ±inf) means unconstrained (docs/interface.md §5).
 pub const NO_LIMIT: f64 = 1e300;
 /// Largest Np, Nc and harmonics K: the design's memory and time grow with Np·Nc and with
 /// (2K+1)³. At Np = 2000, Nc = 100 it takes 0.8 s and 360 MB, at K = 100 (modal) about
@@ -303,7 +303,7 @@ pub fn form_from_code(code: i32) -> Result<InternalModelForm, ConfigError> {
 }
 
 /// `observer_weighting` code and `weight_exponent` → weighting: 0 identity (paper),
-/// 1 harmonic (SPEC §7; the exponent must be finite).
+/// 1 harmonic (docs/interface.md §7; the exponent must be finite).
 pub fn weighting_from_code(code: i32, exponent: f64) -> Result<ObserverWeighting, ConfigError> {
     match code {
         0 => Ok(ObserverWeighting::Identity),

@@ -1,4 +1,4 @@
-//! The `ccf16` state-space realization (SPEC §2).
+//! The `ccf16` state-space realization (docs/interface.md §2).
 //!
 //! Each element G_ij = b(s)/a(s) becomes its own controllable canonical block in a
 //! frequency-scaled time unit (ω0 = 16 rad/s), so that the companion coefficients
@@ -9,7 +9,7 @@ use thiserror::Error;
 
 use crate::model::{ModelError, TfModel, TransferFunction, element_name};
 
-/// The frequency scale ω0 of the ccf16 realization (SPEC §2 step 2).
+/// The frequency scale ω0 of the ccf16 realization (docs/interface.md §2 step 2).
 ///
 /// A power of two, so that the scaling `a[i]·ω0^(n-i)` is exact in binary.
 pub const OMEGA0: f64 = 16.0;
@@ -50,7 +50,7 @@ pub struct DcGainError {
     pub at: &'static str,
 }
 
-/// The ccf16 realization of a whole model (SPEC §2 steps 1–5, 7 ordering), ω0 = [`OMEGA0`].
+/// The ccf16 realization of a whole model (docs/interface.md §2 steps 1–5, 7 ordering), ω0 = [`OMEGA0`].
 pub fn ccf16(model: &TfModel) -> Result<BlockStateSpace, ModelError> {
     ccf_scaled(model, OMEGA0)
 }
@@ -82,7 +82,7 @@ pub fn ccf_scaled(model: &TfModel, omega0: f64) -> Result<BlockStateSpace, Model
     })
 }
 
-/// One element as (A, B, C) = (ω0·A', ω0·e1, C') (SPEC §2 steps 1–5).
+/// One element as (A, B, C) = (ω0·A', ω0·e1, C') (docs/interface.md §2 steps 1–5).
 ///
 /// Expects a checked element (`den[0] ≠ 0`, strictly proper, degree ≥ 1).
 pub fn ccf_block(
@@ -131,7 +131,7 @@ impl BlockStateSpace {
         self.blocks.iter().map(SisoBlock::n_states).sum()
     }
 
-    /// Dense (A, B, C), block diagonal in the order of `blocks` (SPEC §2 step 7).
+    /// Dense (A, B, C), block diagonal in the order of `blocks` (docs/interface.md §2 step 7).
     ///
     /// Column j of B drives the blocks with input j; row i of C holds the C rows of
     /// the blocks of output i.

@@ -1,4 +1,4 @@
-//! The built-in pick-and-place reference of TRAJECTORY.md (SPEC §6).
+//! The built-in pick-and-place reference of docs/interface.md §6.
 //!
 //! The formulas are written exactly as in the document (per-coordinate
 //! interpolation, the IK as printed, `x * 180.0 / PI`), so that its check table

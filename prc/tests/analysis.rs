@@ -1,4 +1,4 @@
-//! The design analysis (`prc::analysis`): the key facts of the study (issue 7) and
+//! The design analysis (`prc::analysis`): the key facts of the study and
 //! cross-checks of every ingredient against an independent computation.
 
 // Channel loops index several arrays at once; iterators would hide the math.
@@ -182,7 +182,7 @@ fn periodic_error_from_s_equals_the_time_domain_steady_state() {
 
 #[test]
 fn robust_configuration_margins() {
-    // Issue 7 item 2 / SPEC §7: stable for uniform input gains 0.3 and 3 and for an input
+    // docs/interface.md §7: stable for uniform input gains 0.3 and 3 and for an input
     // dead time of 0.1 s.
     let c = design(ControllerConfig::robust());
     let m = model();
@@ -213,7 +213,7 @@ fn margins_bracket_the_stability_boundary() {
         panic!("Table 1 has finite margins: {mg:?}");
     };
     eprintln!("Table 1 margins: gain {lo} – {hi}, dead time {tau}");
-    // SPEC §7: about 0.93–1.07 and under about 4 ms.
+    // docs/interface.md §7: about 0.93–1.07 and under about 4 ms.
     assert!(lo > 0.92 && lo < 0.94 && hi > 1.06 && hi < 1.08 && tau > 0.002 && tau < 0.004);
     let d = 1e-4;
     assert!(rho(lo * (1.0 + d), 0.0) < 1.0 && rho(lo * (1.0 - d), 0.0) > 1.0);
@@ -366,7 +366,7 @@ fn max_diff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
 
 #[test]
 fn laguerre_with_a_zero_equals_the_pulse_basis() {
-    // Issue 7: `laguerre_a = 0` with N functions is the pulse basis with Nc = N, for the
+    // `laguerre_a = 0` with N functions is the pulse basis with Nc = N, for the
     // gain and for closed-loop runs (unconstrained and with rate + all-moves limits).
     let limits = prc::constraints::Limits {
         u_min: vec![-45.0, -50.0],

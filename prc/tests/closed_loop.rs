@@ -1,5 +1,5 @@
 //! Closed loop: observer and loop stability, internal-model disturbance rejection, the
-//! arm with the pick-and-place reference (SPEC §7 figures), constraints in the loop.
+//! arm with the pick-and-place reference (docs/interface.md §7 figures), constraints in the loop.
 
 // Channel loops index several arrays at once; iterators would hide the math.
 #![allow(clippy::needless_range_loop)]
@@ -144,7 +144,7 @@ fn pick_and_place(k: u64, r: &mut [f64]) {
 
 #[test]
 fn arm_pick_and_place_matches_spec_figures() {
-    // SPEC §7: RMS tracking error about 0.18 / 0.29 deg for Table 1 and 0.005 / 0.008 deg
+    // docs/interface.md §7: RMS tracking error about 0.18 / 0.29 deg for Table 1 and 0.005 / 0.008 deg
     // for the robust configuration from the 20th period on.
     let arm = common::arm(0.05);
     let plant = nominal(&arm);
@@ -174,7 +174,7 @@ fn arm_pick_and_place_matches_spec_figures() {
 
 #[test]
 fn input_gain_robustness_matches_spec() {
-    // SPEC §7: Table 1 stable for a uniform input gain of about 0.93–1.07, the robust
+    // docs/interface.md §7: Table 1 stable for a uniform input gain of about 0.93–1.07, the robust
     // configuration for 0.3–3.
     let arm = common::arm(0.05);
     let rho = |c: &Controller, g: f64| {

@@ -53,7 +53,7 @@ fn box_limits() -> Limits {
     }
 }
 
-/// First-move box in ũ as the SPEC states it, amplitude winning on conflict.
+/// First-move box in ũ as docs/interface.md states it, amplitude winning on conflict.
 fn first_box(lim: &Limits, mu: &DVector<f64>, u_prev: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let mut lo = vec![0.0; 2];
     let mut hi = vec![0.0; 2];

@@ -1,4 +1,4 @@
-//! Controller: configuration checks, timing (SPEC §4), at-rest start, the structured
+//! Controller: configuration checks, timing (docs/interface.md §4), at-rest start, the structured
 //! observer step against the dense eq. 19, state snapshots.
 
 // Channel loops index several arrays at once; iterators would hide the math.

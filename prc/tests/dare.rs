@@ -44,7 +44,7 @@ fn residual_on_augmented_systems() {
                     "{name} {form:?} K={k} rob={rob}: {:e}",
                     d.dare_residual
                 );
-                // Independent residual of the filter form as the SPEC writes it.
+                // Independent residual of the filter form as docs/interface.md writes it.
                 let p = &d.p;
                 let s = &aug.co * p * aug.co.transpose() + &d.r;
                 let apc = &aug.ao * p * aug.co.transpose();

@@ -1,5 +1,5 @@
 //! Malformed model files give errors that name the element and the problem
-//! (SPEC §2: the model lives in a user-editable TOML file).
+//! (docs/interface.md §2: the model lives in a user-editable TOML file).
 
 use std::path::PathBuf;
 

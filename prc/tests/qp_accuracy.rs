@@ -1,4 +1,4 @@
-//! Accuracy of the constrained first move that the controller applies (issue 6: the
+//! Accuracy of the constrained first move that the controller applies (the performance target: the
 //! Clarabel settings are tuned for speed, see `constraints.rs`; this bounds what that
 //! costs). On the arm with amplitude limits at 80 % of the unconstrained peaks, every
 //! solved first move is compared with the exact optimum of the same QP, found here by

@@ -33,7 +33,7 @@ impl ConfigError {
     }
 }
 
-/// Controller parameters (SPEC §3, §5, §7). `Default` is the paper's Table 1.
+/// Controller parameters (docs/interface.md §3, §5, §7). `Default` is the paper's Table 1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControllerConfig {
     /// Sampling interval Ts [s] (`Ts`).
@@ -100,7 +100,7 @@ impl Default for ControllerConfig {
 }
 
 impl ControllerConfig {
-    /// Table 1 with the modal internal model of `harmonics` harmonics (SPEC §3).
+    /// Table 1 with the modal internal model of `harmonics` harmonics (docs/interface.md §3).
     pub fn modal(harmonics: usize) -> Self {
         Self {
             form: InternalModelForm::Modal,
@@ -131,7 +131,7 @@ impl ControllerConfig {
         }
     }
 
-    /// Checks every parameter (SPEC §5): Ts > 0 finite; Np ≥ 1; 1 ≤ Nc ≤ Np; rc > 0 and
+    /// Checks every parameter (docs/interface.md §5): Ts > 0 finite; Np ≥ 1; 1 ≤ Nc ≤ Np; rc > 0 and
     /// rob > 0 finite; period/Ts a whole number N ≥ 3 (relative tolerance 1e-9);
     /// harmonics ≥ 1 with 2K+1 < N; harmonic weighting only with the modal form and a
     /// finite exponent; design_delay ≤ [`MAX_DESIGN_DELAY`]; start_periodic only with

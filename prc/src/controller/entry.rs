@@ -17,7 +17,7 @@ pub enum Reference<'a> {
 }
 
 impl Controller {
-    /// The whole design from the transfer-function model (SPEC §2–§4): validation of
+    /// The whole design from the transfer-function model (docs/interface.md §2–§4): validation of
     /// `config` (errors name the parameter), the ccf16 realization, the exact ZOH at Ts
     /// with the block structure of Am, the delay chain of `design_delay`, then
     /// [`Controller::design_with_blocks`] (`Reference::Initial`) or

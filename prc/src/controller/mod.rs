@@ -3,7 +3,7 @@
 //! design work; or [`Controller::design`] from sampled matrices) → [`Controller::step`]
 //! (the allocation-free per-sample loop).
 //!
-//! Per sample (SPEC §4; paper eq. 19 and sec. 3): the controller holds ẑ(k) and its output
+//! Per sample (docs/interface.md §4; paper eq. 19 and sec. 3): the controller holds ẑ(k) and its output
 //! u(k), which depends on ẑ(k) alone (no direct feedthrough). `step(y(k), r(k))` computes
 //!   ẑ(k+1) = Ao ẑ(k) + Bo u(k) + Kob (y(k) − r(k) − Co ẑ(k))          (eq. 19)
 //! then the next move from ẑ(k+1) = [x̂m; ξ̂]:

@@ -1,4 +1,4 @@
-//! The ArmPlant simulator wrapped by the plant FMU (SPEC §4, §5).
+//! The ArmPlant simulator wrapped by the plant FMU (docs/interface.md §4, §5).
 //!
 //! The model is driven by v_i(t) = gain_i · sat_i(u_i)(t − dead_time) + d_i(t), with u
 //! and d held constant over each step (ZOH) and sat_i the actuator saturation (u clipped
@@ -34,7 +34,7 @@ pub const ZOH_CACHE_CAPACITY: usize = 8;
 /// noise of `dead_time − k·h` (a few ulp), far below any physical time scale.
 const TIME_TOL: f64 = 1e-12;
 
-/// Plant parameters (SPEC §5); vectors are per output (`y_start`) or per input (`gain`).
+/// Plant parameters (docs/interface.md §5); vectors are per output (`y_start`) or per input (`gain`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlantParams {
     /// Output values the plant starts at rest at [deg].
@@ -65,7 +65,7 @@ pub fn saturate(u: f64, s: f64) -> f64 {
 }
 
 impl PlantParams {
-    /// The ArmPlant defaults of SPEC §5: at rest at the pick posture of
+    /// The ArmPlant defaults of docs/interface.md §5: at rest at the pick posture of
     /// TRAJECTORY.md, nominal gains, no dead time, no noise, seed 1.
     pub fn arm() -> PlantParams {
         PlantParams {
@@ -238,7 +238,7 @@ impl ZohCache {
 }
 
 /// The constant drive v* = G(0)⁻¹ y_start that holds the plant at rest at `y_start`
-/// (continuous DC gain, so it is the same for every step size; SPEC §5).
+/// (continuous DC gain, so it is the same for every step size; docs/interface.md §5).
 pub fn rest_drive(model: &BlockStateSpace, y_start: &[f64]) -> Result<Vec<f64>, PlantError> {
     let (p, m) = (model.n_outputs, model.n_inputs);
     if y_start.len() != p {
@@ -439,7 +439,7 @@ impl Plant {
             if v == 0.0 {
                 continue;
             }
-            // Continuous equilibrium 0 = A x + B v (SPEC §5, valid for every h).
+            // Continuous equilibrium 0 = A x + B v (docs/interface.md §5, valid for every h).
             let sol = blk.a.clone().lu().solve(&blk.b).ok_or_else(|| {
                 PlantError::AtRest(format!(
                     "{} has a pole at s = 0",

@@ -49,7 +49,7 @@ use timing::step_times;
 pub enum Part {
     /// Figures 2–4 of the paper, the noise trade-off.
     Paper,
-    /// The robust mode of SPEC §7 against its requirements.
+    /// The robust mode of docs/interface.md §7 against its requirements.
     Robust,
     /// The modal internal model for K = 2 … 40, the companion form's breakdown.
     Harmonics,

@@ -222,8 +222,8 @@ pub fn simulate(
         }
         let y = meas.outputs().to_vec();
         let (u, status) = step(&y, &r);
-        for j in 0..2 {
-            run.u[j].push(u[j]);
+        for (col, &x) in run.u.iter_mut().zip(u.iter()) {
+            col.push(x);
         }
         run.status.push(status);
         if u.iter().any(|x| !x.is_finite()) || y.iter().any(|x| x.abs() > 1e12) {

@@ -86,9 +86,12 @@ def test_the_parameter_sets_are_table1_and_the_robust_system_file(ssp):
     robust = set_values(ssp, "resources/robust.ssv")
     system = tomllib.loads((ROOT / "systems" / "robust.toml").read_text())
     [ctrl] = [c for c in system["components"] if c["name"] == "PrcController"]
-    want = {k: float(v) for k, (_, v) in table1.items()}
-    want.update({f"PrcController.{k}": float(v) for k, v in ctrl["parameters"].items()})
-    assert {k: float(v) for k, (_, v) in robust.items()} == want
+    num = lambda v: 1.0 if v in ("true", True) else 0.0 if v in ("false", False) else float(v)
+    want = {k: num(v) for k, (_, v) in table1.items()}
+    want.update({f"PrcController.{k}": num(v) for k, v in ctrl["parameters"].items()})
+    assert {k: num(v) for k, (_, v) in robust.items()} == want
+    # Booleans: only `true` is written (fmpy's SSP master reads any Boolean text as true).
+    assert robust["PrcController.start_periodic"] == ("Boolean", "true")
     assert want["PrcController.harmonics"] == 40 and want["PrcController.internal_model"] == 1
 
 
@@ -111,7 +114,7 @@ def test_the_robust_parameter_set_is_systems_robust_toml(ssp, tmp_path):
     for name in b:
         assert np.array_equal(a[name], b[name]), name
     # --set applies on top of the set; a set that does not exist is named with those that do.
-    run_cosim("run", ssp, "--parameter-set", "robust", "--set", "PrcController.rob=1e5", "--stop-time", "20",
+    run_cosim("run", ssp, "--parameter-set", "robust", "--set", "PrcController.rob=1e4", "--stop-time", "20",
               "--plot", "none", "--out", tmp_path / "rob", check=0)
     assert not np.array_equal(read_csv(tmp_path / "rob.csv")["PrcController.u1"], a["PrcController.u1"])
     p = run_cosim("run", ssp, "--parameter-set", "fast", check=2)

@@ -435,3 +435,63 @@ fn only_runs_and_list_runs_agree_with_the_full_sweep() {
     let gain: f64 = a[6][2].parse().unwrap();
     assert_eq!(gain, v["runs"][5]["values"][1].as_f64().unwrap());
 }
+
+#[test]
+fn a_run_past_its_timeout_is_stopped_and_recorded_and_an_ssp_base_works() {
+    // 10 000 simulated seconds take far longer than 50 ms: the watchdog stops each run at a
+    // step boundary; the sweep records the timeout and goes on.
+    let (dir, f) = sweep_file(
+        "stop = 10000.0\ntimeout_s = 0.05\n[axes]\n\"PrcController.rob\" = [1e3, 1e4]\n",
+    );
+    let out = dir.path().join("t");
+    let t0 = std::time::Instant::now();
+    prc_fmu(&[
+        "sweep",
+        f.to_str().unwrap(),
+        "-q",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(t0.elapsed().as_secs_f64() < 30.0);
+    let (head, rows) = read_table(&out.join("sweep.csv"));
+    let err = head.iter().position(|h| h == "error").unwrap();
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        assert!(r[err].contains("timed out: stopped at t = "), "{r:?}");
+    }
+    // The base system may be the SSP package: its runs complete like the TOML system
+    // file's (an SSP carries no [report], so it has no tracking metrics).
+    let ssp = root().join("target/fmu/ArmPrc.ssp");
+    let body = "stop = 20.0\n[axes]\n\"PrcController.rob\" = [1e3, 1e5]\n";
+    let d2 = tempfile::tempdir().unwrap();
+    let s_ssp = d2.path().join("ssp.toml");
+    std::fs::write(
+        &s_ssp,
+        format!("system = {:?}\n{body}", ssp.display().to_string()),
+    )
+    .unwrap();
+    let (_d3, s_toml) = sweep_file(body);
+    let (a, b) = (d2.path().join("a"), d2.path().join("b"));
+    prc_fmu(&[
+        "sweep",
+        s_ssp.to_str().unwrap(),
+        "-q",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    prc_fmu(&[
+        "sweep",
+        s_toml.to_str().unwrap(),
+        "-q",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    let (ha, ra) = read_table(&a.join("sweep.csv"));
+    let (hb, rb) = read_table(&b.join("sweep.csv"));
+    assert_eq!(ra.len(), 2);
+    let e = ha.iter().position(|h| h == "error").unwrap();
+    assert!(ra.iter().all(|r| r[e].is_empty()), "{ra:?}");
+    assert!(!ha.iter().any(|h| h.starts_with("rms_last:")));
+    assert!(hb.iter().any(|h| h.starts_with("rms_last:")));
+    assert_eq!(rb.len(), 2);
+}

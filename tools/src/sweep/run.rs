@@ -5,12 +5,13 @@
 //! the number of jobs or the order of completion.
 //!
 //! A run that fails (load error, an FMU error in `Outcome::failure`, a panic) is a result
-//! with its message; the sweep goes on. `timeout_s`: a run cannot be stopped from outside
-//! (the master has no cancellation hook), so a run that took longer is recorded as failed
-//! (`timed out`), and the progress line names runs that are still going past the limit.
+//! with its message; the sweep goes on. `timeout_s`: a watchdog raises the run's interrupt
+//! flag at the limit, so the master stops it at the next step boundary (the design at
+//! initialization cannot be cut short); the run is recorded as failed (`timed out`).
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, mpsc};
 use std::time::{Duration, Instant};
 
@@ -93,14 +94,33 @@ fn run_inner(
     res: &mut RunResult,
 ) -> anyhow::Result<()> {
     let sys = sweep.system_for(run);
+    // The watchdog: raises the interrupt flag when the limit passes, ends with the run.
+    let flag = Arc::new(AtomicBool::new(false));
+    let (done, watch) = mpsc::channel::<()>();
+    if let Some(limit) = sweep.timeout_s {
+        let f = Arc::clone(&flag);
+        std::thread::spawn(move || {
+            if let Err(mpsc::RecvTimeoutError::Timeout) =
+                watch.recv_timeout(Duration::from_secs_f64(limit))
+            {
+                f.store(true, Ordering::Relaxed);
+            }
+        });
+    }
     let out = master::run(
         &sys,
         &RunOptions {
             fmu_logging: false,
             progress: false,
+            interrupt: Some(Arc::clone(&flag)),
             ..RunOptions::default()
         },
-    )?;
+    );
+    drop(done);
+    let out = out?;
+    if let (Some(t), Some(limit)) = (out.interrupted, sweep.timeout_s) {
+        anyhow::bail!("timed out: stopped at t = {t} after timeout_s = {limit} s");
+    }
     res.load = out.timings.load;
     res.init = out.timings.init;
     res.step = out.timings.run;

@@ -142,6 +142,8 @@ pub struct Sweep {
     pub divergence: Divergence,
     /// Summary plot.
     pub plot: PlotSpec,
+    /// The unpacked SSP of an `.ssp` base system, kept while the sweep's runs use it.
+    pub ssp_folder: std::sync::Arc<Option<cosim::ssp::Extraction>>,
 }
 
 /// Most runs a sweep may have.
@@ -177,21 +179,22 @@ struct RawPlot {
     metric: Option<Spanned<String>>,
 }
 
-/// Loads the base system of a sweep: the one place that reads a system file, so that
-/// SSP files can be routed here once cosim reads them (by extension).
-pub fn load_base_system(path: &Path, overrides: &Overrides) -> Result<System, SystemError> {
+/// Loads the base system of a sweep: the one place that reads a system file — a TOML
+/// system file, or an SSP (`.ssp` archive or `.ssd`, with the parameter sets it binds);
+/// for an `.ssp` also the guard of its unpacked folder, to keep while runs use it.
+pub fn load_base_system(
+    path: &Path,
+    overrides: &Overrides,
+) -> Result<(System, Option<cosim::ssp::Extraction>), SystemError> {
     let name = path.display().to_string();
     let whole = |message: String| SystemError {
         file: name.clone(),
         problems: vec![format!("  {name}: {message}")],
     };
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("ssp"))
-    {
-        return Err(whole(
-            "SSP base systems are not read yet: this cosim reads TOML system files".into(),
-        ));
+    if cosim::ssp::is_ssp(path) {
+        let ssp = cosim::ssp::load(path, None, overrides, &|p| ModelInfo::from_fmu(p))?;
+        let (sys, guard) = ssp.into_parts();
+        return Ok((sys, Some(guard)));
     }
     let text = std::fs::read_to_string(path).map_err(|e| whole(format!("cannot read: {e}")))?;
     let src = Source {
@@ -203,7 +206,7 @@ pub fn load_base_system(path: &Path, overrides: &Overrides) -> Result<System, Sy
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or_else(|| PathBuf::from(".")),
     };
-    system::load(&src, overrides, &|p| ModelInfo::from_fmu(p))
+    system::load(&src, overrides, &|p| ModelInfo::from_fmu(p)).map(|s| (s, None))
 }
 
 /// Reads and validates the sweep file `path` (loading the base system's FMU descriptions).
@@ -262,7 +265,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Sweep, SystemError> {
         );
         return Err(fail(v.problems));
     }
-    let mut base = load_base_system(&system_file, &ov)?;
+    let (mut base, ssp_folder) = load_base_system(&system_file, &ov)?;
     // Fixed settings of every run, on top of the base system's parameters.
     for (k, val) in &raw.set {
         if let Some(p) = v.param(&base, k)
@@ -411,5 +414,6 @@ pub fn parse(path: &Path, text: &str) -> Result<Sweep, SystemError> {
         timeout_s,
         divergence,
         plot,
+        ssp_folder: std::sync::Arc::new(ssp_folder),
     })
 }

@@ -89,6 +89,9 @@ struct Reader {
 }
 
 /// Reads the SSD; every problem found is returned.
+/// How deep `ssd:System` elements may nest (the top-level system is depth 0).
+const MAX_SYSTEM_DEPTH: usize = 64;
+
 pub(crate) fn read(file: &XmlFile) -> Result<Ssd, Vec<SspProblem>> {
     let doc = file.parse().map_err(|p| vec![p])?;
     let root = file.el(doc.root_element());
@@ -240,6 +243,14 @@ impl Reader {
             elements: Vec::new(),
             connectors: Vec::new(),
         });
+        // The reader recurses into sub-systems: a bound keeps a hostile file from
+        // overflowing the stack.
+        if depth >= MAX_SYSTEM_DEPTH {
+            self.problems.push(s.err(format!(
+                "systems nest more than {MAX_SYSTEM_DEPTH} levels deep"
+            )));
+            return idx;
+        }
         let mut connections = Vec::new();
         for c in s.children() {
             match (c.is_ssp(), c.name()) {

@@ -1,0 +1,382 @@
+//! Fuzzing the sweep-file reader (`prc_fmu::sweep::spec::parse`): mutations of a valid
+//! sweep file (tokens of the format inserted, bytes flipped, the text truncated, ranges
+//! deleted or duplicated, lines removed, duplicated or swapped, values nested deep) and
+//! random token soups, read against a base system whose FMUs are stubs (folders with the
+//! committed modelDescription/*.xml: an FMU folder is read like an archive), so no FMU
+//! has to be built. Every case must return (no panic, well under a second) and every
+//! problem must name a place: `sweep.toml:<line>:<col>`, or — for the file as a whole —
+//! the key in quotes or backquotes.
+//!
+//! `cargo test` runs 2 000 cases (fixed seed); the `#[ignore]`d `hundred_thousand_cases`
+//! runs 100 000 and prints counts and times:
+//! `cargo test --release -p prc-fmu --test sweep_fuzz -- --ignored --nocapture`.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use prc_fmu::sweep::spec;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+
+const ARM: &str = include_str!("../../modelDescription/ArmPlant.xml");
+const PRC: &str = include_str!("../../modelDescription/PrcController.xml");
+
+const BASE: &str = r#"name = "base"
+stop = 2.0
+step = 0.05
+connections = [
+    "ArmPlant.y1 -> PrcController.y1",
+    "ArmPlant.y2 -> PrcController.y2",
+    "PrcController.u1 -> ArmPlant.u1",
+    "PrcController.u2 -> ArmPlant.u2",
+]
+
+[[components]]
+name = "ArmPlant"
+fmu = "ArmPlant.fmu"
+
+[[components]]
+name = "PrcController"
+fmu = "PrcController.fmu"
+"#;
+
+const SEED: &str = r#"system = "base.toml"
+stop = 2.0
+timeout_s = 30
+
+[set]
+"ArmPlant.noise_std" = 0.1
+
+[axes]
+"PrcController.rob" = [1e3, 1e4, 1e5]
+"ArmPlant.noise_seed" = { from = 1, to = 4 }
+"ArmPlant.gain2" = { from = 0.9, to = 1.1, num = 3 }
+
+[monte_carlo]
+runs = 3
+seed = 7
+"ArmPlant.gain1" = { uniform = [0.9, 1.1] }
+"ArmPlant.dead_time" = { log_uniform = [1e-4, 1e-2] }
+"ArmPlant.y1_start" = { normal = [0.0, 1.0] }
+
+[divergence]
+growth = 2.0
+floor = 1e-6
+
+[plot]
+x = "PrcController.rob"
+series = "ArmPlant.noise_seed"
+metric = "rms_last"
+"#;
+
+const TOKENS: &[&str] = &[
+    "[",
+    "]",
+    "{",
+    "}",
+    "\"",
+    "'",
+    "=",
+    ",",
+    "\n",
+    ".",
+    "#",
+    " ",
+    "0",
+    "-1",
+    "1e308",
+    "1e-320",
+    "nan",
+    "inf",
+    "-inf",
+    "9223372036854775807",
+    "10000001",
+    "\"\"\"",
+    "\\u0000",
+    "\\",
+    "[set]",
+    "[axes]",
+    "[monte_carlo]",
+    "[divergence]",
+    "[plot]",
+    "[[axes]]",
+    "system",
+    "stop",
+    "timeout_s",
+    "runs",
+    "seed",
+    "from",
+    "to",
+    "num",
+    "step",
+    "log",
+    "true",
+    "uniform",
+    "normal",
+    "log_uniform",
+    "growth",
+    "floor",
+    "metric",
+    "series",
+    "\"max_last\"",
+    "\"ArmPlant.gain1\"",
+    "\"PrcController.Np\"",
+    "\"PrcController.start_at_rest\"",
+    "\"PrcController.model_file\"",
+    "\"PrcController.n_states\"",
+    "\"ArmPlant.y1\"",
+    "\"Nobody.x\"",
+    "\"nodot\"",
+    "\"base.toml\"",
+    "\"ArmPlant.fmu\"",
+    "\"/\"",
+    "1979-05-27T07:32:00Z",
+    "\t",
+    "é",
+    "\u{0}",
+    "\r\n",
+    "_",
+    "+",
+];
+
+/// The folder of the sweep file: the base system and its stub FMUs.
+fn dir() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = tempfile::tempdir().unwrap();
+        for (name, xml) in [("ArmPlant.fmu", ARM), ("PrcController.fmu", PRC)] {
+            let f = d.path().join(name);
+            std::fs::create_dir_all(&f).unwrap();
+            std::fs::write(f.join("modelDescription.xml"), xml).unwrap();
+        }
+        std::fs::write(d.path().join("base.toml"), BASE).unwrap();
+        d
+    })
+    .path()
+}
+
+fn sweep_path() -> PathBuf {
+    dir().join("sweep.toml")
+}
+
+fn parse(text: &str) -> Result<spec::Sweep, cosim::system::SystemError> {
+    spec::parse(&sweep_path(), text)
+}
+
+/// Whether a rendered problem names where it is.
+fn names_a_place(p: &str) -> bool {
+    let file = sweep_path().display().to_string();
+    let Some(rest) = p
+        .strip_prefix("  ")
+        .and_then(|r| r.strip_prefix(file.as_str()))
+    else {
+        return false;
+    };
+    if let Some(rest) = rest.strip_prefix(':') {
+        let mut it = rest.splitn(3, ':');
+        let line = it.next().is_some_and(|l| l.parse::<usize>().is_ok());
+        let col = it.next().is_some_and(|c| c.parse::<usize>().is_ok());
+        if line && col {
+            return true;
+        }
+        // The file as a whole: the message names the key.
+        return rest.starts_with(' ') && (rest.contains('`') || rest.contains('"'));
+    }
+    false
+}
+
+/// A mutation: (kind, position, length, token).
+type Op = (u8, usize, usize, usize);
+
+fn line_starts(s: &[char]) -> Vec<usize> {
+    std::iter::once(0)
+        .chain(
+            s.iter()
+                .enumerate()
+                .filter(|(_, c)| **c == '\n')
+                .map(|(i, _)| i + 1),
+        )
+        .collect()
+}
+
+fn mutate(seed: &str, tokens: &[&str], ops: &[Op]) -> String {
+    let mut s: Vec<char> = seed.chars().collect();
+    for &(kind, pos, len, tok) in ops {
+        let n = s.len().max(1);
+        let at = (pos % n).min(s.len());
+        let end = (at + len).min(s.len());
+        match kind % 10 {
+            0 | 1 => {
+                let t: Vec<char> = tokens[tok % tokens.len()].chars().collect();
+                s.splice(at..at, t);
+            }
+            2 => {
+                s.drain(at..end);
+            }
+            3 => {
+                let t = s[at..end].to_vec();
+                s.splice(end..end, t);
+            }
+            4 => {
+                // Swap two lines.
+                let text: String = s.iter().collect();
+                let mut lines: Vec<&str> = text.split('\n').collect();
+                let k = lines.len();
+                lines.swap(at % k, tok % k);
+                s = lines.join("\n").chars().collect();
+            }
+            5 => {
+                // Flip bits of a character (staying a character).
+                if at < s.len() {
+                    let c = u32::from(s[at]) ^ (tok as u32 & 0xff | 1);
+                    s[at] = char::from_u32(c).unwrap_or('\u{fffd}');
+                }
+            }
+            6 => s.truncate(at),
+            7 | 8 => {
+                // Remove or duplicate a line.
+                let starts = line_starts(&s);
+                let i = tok % starts.len();
+                let a = starts[i];
+                let b = starts.get(i + 1).copied().unwrap_or(s.len());
+                if kind % 10 == 7 {
+                    s.drain(a..b);
+                } else {
+                    let t = s[a..b].to_vec();
+                    s.splice(b..b, t);
+                }
+            }
+            _ => {
+                // Deep nesting: up to 2 000 arrays or inline tables.
+                let depth = 1 + len * 50;
+                let t = if tok % 2 == 0 {
+                    format!("{}{}", "[".repeat(depth), "]".repeat(depth))
+                } else {
+                    format!("{}1{}", "{ a = ".repeat(depth), " }".repeat(depth))
+                };
+                s.splice(at..at, t.chars());
+            }
+        }
+    }
+    s.into_iter().collect()
+}
+
+fn soup(tokens: &[&str], picks: &[usize]) -> String {
+    picks.iter().map(|&i| tokens[i % tokens.len()]).collect()
+}
+
+fn ops() -> impl Strategy<Value = Vec<Op>> {
+    prop::collection::vec((0u8..10, any::<usize>(), 0usize..40, any::<usize>()), 1..5)
+}
+
+/// One case; `Ok(true)` if it was accepted.
+fn case(text: &str) -> Result<bool, TestCaseError> {
+    let t0 = Instant::now();
+    let r = parse(text);
+    let dt = t0.elapsed();
+    prop_assert!(dt < Duration::from_secs(1), "{dt:?} for {text:?}");
+    match r {
+        Ok(_) => Ok(true),
+        Err(e) => {
+            prop_assert!(!e.problems.is_empty());
+            for p in &e.problems {
+                prop_assert!(names_a_place(p), "no place in {p:?}\nfor {text:?}");
+            }
+            Ok(false)
+        }
+    }
+}
+
+/// Run `cases`; (cases, accepted).
+fn fuzz(cases: u32) -> (u32, u32) {
+    let config = Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    };
+    let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]);
+    let ok = AtomicU32::new(0);
+    let mut runner = TestRunner::new_with_rng(config, rng);
+    runner
+        .run(
+            &prop_oneof![
+                3 => ops().prop_map(|o| mutate(SEED, TOKENS, &o)),
+                1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(TOKENS, &p)),
+            ],
+            |text| {
+                ok.fetch_add(u32::from(case(&text)?), Ordering::Relaxed);
+                Ok(())
+            },
+        )
+        .unwrap();
+    (cases, ok.load(Ordering::Relaxed))
+}
+
+#[test]
+fn the_seed_is_valid() {
+    let s = parse(SEED).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.axes.len(), 3);
+    assert_eq!(s.monte_carlo.map(|m| m.params.len()), Some(3));
+}
+
+#[test]
+fn two_thousand_cases() {
+    let (n, ok) = fuzz(2000);
+    eprintln!("{n} cases: {ok} sweep files accepted");
+    // Mutations must also keep some inputs valid, or the fuzzer only tests the parser.
+    assert!(ok > 10, "{ok}");
+}
+
+#[test]
+#[ignore = "100 000 cases, about a minute in release"]
+fn hundred_thousand_cases() {
+    let t0 = Instant::now();
+    let (n, ok) = fuzz(100_000);
+    println!(
+        "{n} cases in {:.1} s: {ok} sweep files accepted, the rest refused with a located message",
+        t0.elapsed().as_secs_f64()
+    );
+}
+
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    let n = 10_000;
+    for (what, text) in [
+        (
+            "10 000 nested arrays",
+            format!(
+                "system = \"base.toml\"\n[axes]\n\"ArmPlant.gain1\" = {}{}\n",
+                "[".repeat(n),
+                "]".repeat(n)
+            ),
+        ),
+        (
+            "10 000 nested inline tables",
+            format!(
+                "system = \"base.toml\"\n[axes]\n\"ArmPlant.gain1\" = {}1{}\n",
+                "{ a = ".repeat(n),
+                " }".repeat(n)
+            ),
+        ),
+        (
+            "a 10 000-part dotted key",
+            format!(
+                "system = \"base.toml\"\n[set]\n{} = 1\n",
+                vec!["a"; n].join(".")
+            ),
+        ),
+    ] {
+        let t0 = Instant::now();
+        let e = parse(&text).expect_err(what);
+        assert!(
+            t0.elapsed() < Duration::from_secs(5),
+            "{what}: {:?}",
+            t0.elapsed()
+        );
+        for p in &e.problems {
+            assert!(names_a_place(p), "{what}: {p}");
+        }
+    }
+}

@@ -162,6 +162,16 @@ pub fn element_name(i: usize, j: usize, n_outputs: usize, n_inputs: usize) -> St
     }
 }
 
+/// A key as a location: the empty key `""` written as such, so that the message still
+/// names a place.
+fn key_name(key: &str) -> String {
+    if key.is_empty() {
+        "\"\"".to_owned()
+    } else {
+        key.to_owned()
+    }
+}
+
 /// Describes a TOML value for error messages: `string "abc"`, `boolean true`, ...
 fn describe(v: &Value) -> String {
     match v {
@@ -412,7 +422,10 @@ impl TfModel {
                 } else {
                     format!("expected name, inputs, outputs, {}", expected.join(", "))
                 };
-                return Err(ModelError::invalid(key.clone(), Problem::UnknownKey(hint)));
+                return Err(ModelError::invalid(
+                    key_name(key),
+                    Problem::UnknownKey(hint),
+                ));
             }
         }
 
@@ -435,7 +448,7 @@ impl TfModel {
                 };
                 if let Some(key) = table.keys().find(|k| *k != "num" && *k != "den") {
                     return Err(ModelError::invalid(
-                        format!("{el}.{key}"),
+                        format!("{el}.{}", key_name(key)),
                         Problem::UnknownKey("expected num, den".into()),
                     ));
                 }
@@ -639,6 +652,10 @@ mod tests {
         assert!(e.starts_with("colour: unknown key"), "{e}");
         let e = err(&with_g11("num=[1]\nden=[1,1]\nnun=[2]"));
         assert_eq!(e, "G11.nun: unknown key (expected num, den)");
+        let e = err(&format!("\"\" = 1\n{}", with_g11("num=[1]\nden=[1,1]")));
+        assert!(e.starts_with("\"\": unknown key"), "{e}");
+        let e = err(&with_g11("num=[1]\nden=[1,1]\n\"\"=[2]"));
+        assert_eq!(e, "G11.\"\": unknown key (expected num, den)");
     }
 
     #[test]

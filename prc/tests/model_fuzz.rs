@@ -64,6 +64,7 @@ const TOKENS: &[&str] = &[
     "den",
     "\"u1\"",
     "\"\"",
+    "\n\"\" = 1\n",
     "\"y1\", \"y3\"",
     "[0, 0]",
     "[0]",
@@ -181,7 +182,7 @@ fn with_secret(at: usize, o: &[Op]) -> String {
 fn names_a_place(e: &ModelError) -> bool {
     match e {
         ModelError::Syntax(m) => m.starts_with("line "),
-        ModelError::Invalid { location, .. } => !location.is_empty(),
+        ModelError::Invalid { location, .. } => !location.is_empty() && !location.ends_with('.'),
         ModelError::Io { .. } => false,
     }
 }

@@ -1269,6 +1269,46 @@ fn cases() -> Vec<Case> {
                     Ok(())
                 }),
             );
+            add(
+                format!(
+                    "{id}: a model_file that leads out of resources/ (.., absolute, a folder, a link) is refused without reading or quoting the file"
+                ),
+                Box::new(move |ctx| {
+                    let unpacked = Unpacked::new(w);
+                    // A symbolic link in resources/ that points at a file outside it.
+                    let outside = std::env::temp_dir()
+                        .join(format!("prc-secret-{}.toml", std::process::id()));
+                    std::fs::write(&outside, "root:x:0:0:root:/root:/bin/bash\n")
+                        .map_err(|e| e.to_string())?;
+                    let res = unpacked.dir.join("resources");
+                    let _ = std::fs::remove_file(res.join("link.toml"));
+                    std::os::unix::fs::symlink(&outside, res.join("link.toml"))
+                        .map_err(|e| e.to_string())?;
+                    let rel = format!("../../../../../../../..{}", outside.display());
+                    for name in [
+                        rel.as_str(),
+                        "../../../../../../../../etc/passwd",
+                        "/etc/passwd",
+                        "sub/arm.toml",
+                        "link.toml",
+                    ] {
+                        let inst = ctx
+                            .fmu(w)
+                            .instantiate("mf", Some(&unpacked.resources_uri()))
+                            .ok_or("NULL")?;
+                        ensure!(
+                            inst.set("model_file", Value::String(name.into())) == OK,
+                            "{}",
+                            inst.dump()
+                        );
+                        ensure!(inst.init(0.0, None).is_err(), "{name}: initialized");
+                        ensure!(inst.logged("model_file"), "{name}: {}", inst.dump());
+                        ensure!(!inst.logged("root:x"), "{name} quoted: {}", inst.dump());
+                    }
+                    let _ = std::fs::remove_file(&outside);
+                    Ok(())
+                }),
+            );
         }
 
         // ---- FMU state arguments --------------------------------------------------

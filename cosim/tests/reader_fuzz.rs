@@ -20,8 +20,8 @@ use std::time::{Duration, Instant};
 use cosim::model::ModelInfo;
 use cosim::signal::SignalTable;
 use cosim::system::{self, Overrides, Source, SystemError};
+use fmi2_testkit::fuzz::{self, mutate, ops, soup};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 const ARM: &str = include_str!("../../modelDescription/ArmPlant.xml");
 
@@ -198,50 +198,6 @@ fn signal_error_named(e: &str) -> bool {
     e.starts_with("line ") || e.starts_with("empty file") || e.starts_with("no data rows")
 }
 
-/// A mutation: (kind, position, length, token).
-type Op = (u8, usize, usize, usize);
-
-fn mutate(seed: &str, tokens: &[&str], ops: &[Op]) -> String {
-    let mut s: Vec<char> = seed.chars().collect();
-    for &(kind, pos, len, tok) in ops {
-        let n = s.len().max(1);
-        let at = pos % n;
-        match kind % 5 {
-            0 | 1 => {
-                let t: Vec<char> = tokens[tok % tokens.len()].chars().collect();
-                let at = at.min(s.len());
-                s.splice(at..at, t);
-            }
-            2 => {
-                let end = (at + len).min(s.len());
-                s.drain(at.min(end)..end);
-            }
-            3 => {
-                let end = (at + len).min(s.len());
-                let t: Vec<char> = s[at.min(end)..end].to_vec();
-                s.splice(end..end, t);
-            }
-            _ => {
-                // Swap two lines.
-                let text: String = s.iter().collect();
-                let mut lines: Vec<&str> = text.split('\n').collect();
-                let k = lines.len();
-                lines.swap(at % k, tok % k);
-                s = lines.join("\n").chars().collect();
-            }
-        }
-    }
-    s.into_iter().collect()
-}
-
-fn soup(tokens: &[&str], picks: &[usize]) -> String {
-    picks.iter().map(|&i| tokens[i % tokens.len()]).collect()
-}
-
-fn ops() -> impl Strategy<Value = Vec<Op>> {
-    prop::collection::vec((0u8..5, any::<usize>(), 0usize..40, any::<usize>()), 1..5)
-}
-
 /// One system-file case; `Ok(true)` if it loaded.
 fn system_case(text: &str) -> Result<bool, TestCaseError> {
     let t0 = Instant::now();
@@ -281,18 +237,12 @@ fn signal_case(text: &str) -> Result<bool, TestCaseError> {
 /// Run `cases` of each generator for both readers; (cases, accepted) per reader.
 fn fuzz(cases: u32) -> [(u32, u32); 2] {
     let mut counts = [(0, 0); 2];
-    let config = Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    };
-    let rng = || TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]);
     let ok = AtomicU32::new(0);
-    let mut runner = TestRunner::new_with_rng(config.clone(), rng());
+    let mut runner = fuzz::runner(cases);
     runner
         .run(
             &prop_oneof![
-                3 => ops().prop_map(|o| mutate(SEED, SYS_TOKENS, &o)),
+                3 => ops(5).prop_map(|o| mutate(SEED, SYS_TOKENS, &o)),
                 1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(SYS_TOKENS, &p)),
             ],
             |text| {
@@ -302,11 +252,11 @@ fn fuzz(cases: u32) -> [(u32, u32); 2] {
         )
         .unwrap();
     counts[0] = (cases, ok.swap(0, Ordering::Relaxed));
-    let mut runner = TestRunner::new_with_rng(config, rng());
+    let mut runner = fuzz::runner(cases);
     runner
         .run(
             &prop_oneof![
-                3 => ops().prop_map(|o| mutate(CSV_SEED, CSV_TOKENS, &o)),
+                3 => ops(5).prop_map(|o| mutate(CSV_SEED, CSV_TOKENS, &o)),
                 1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(CSV_TOKENS, &p)),
             ],
             |text| {

@@ -5,9 +5,11 @@
 //! * [`Fmi2Library`]: every exported function of a built FMU shared library, resolved
 //!   strictly, to drive the binary exactly as a host would (the host layer's raw table);
 //! * [`slave`]: a minimal handle over a library or an FMU crate's linked rlib, for
-//!   benchmarks and allocation counts; [`alloc`]: a counting global allocator.
+//!   benchmarks and allocation counts; [`alloc`]: a counting global allocator;
+//! * [`fuzz`]: the text mutator and fixed-seed runner of the readers' fuzz tests.
 
 pub mod alloc;
+pub mod fuzz;
 pub mod slave;
 
 pub use fmi2_host::ffi::*;

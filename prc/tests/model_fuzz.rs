@@ -17,9 +17,9 @@
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
+use fmi2_testkit::fuzz::{self, Op, mutate, ops, soup};
 use prc::model::{ModelError, TfModel};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 const SEED: &str = include_str!("../../models/arm.toml");
 
@@ -80,90 +80,6 @@ const TOKENS: &[&str] = &[
     "+",
 ];
 
-/// A mutation: (kind, position, length, token).
-type Op = (u8, usize, usize, usize);
-
-fn line_starts(s: &[char]) -> Vec<usize> {
-    std::iter::once(0)
-        .chain(
-            s.iter()
-                .enumerate()
-                .filter(|(_, c)| **c == '\n')
-                .map(|(i, _)| i + 1),
-        )
-        .collect()
-}
-
-fn mutate(seed: &str, tokens: &[&str], ops: &[Op]) -> String {
-    let mut s: Vec<char> = seed.chars().collect();
-    for &(kind, pos, len, tok) in ops {
-        let n = s.len().max(1);
-        let at = (pos % n).min(s.len());
-        let end = (at + len).min(s.len());
-        match kind % 10 {
-            0 | 1 => {
-                let t: Vec<char> = tokens[tok % tokens.len()].chars().collect();
-                s.splice(at..at, t);
-            }
-            2 => {
-                s.drain(at..end);
-            }
-            3 => {
-                let t = s[at..end].to_vec();
-                s.splice(end..end, t);
-            }
-            4 => {
-                // Swap two lines.
-                let text: String = s.iter().collect();
-                let mut lines: Vec<&str> = text.split('\n').collect();
-                let k = lines.len();
-                lines.swap(at % k, tok % k);
-                s = lines.join("\n").chars().collect();
-            }
-            5 => {
-                // Flip bits of a character (staying a character).
-                if at < s.len() {
-                    let c = u32::from(s[at]) ^ (tok as u32 & 0xff | 1);
-                    s[at] = char::from_u32(c).unwrap_or('\u{fffd}');
-                }
-            }
-            6 => s.truncate(at),
-            7 | 8 => {
-                // Remove or duplicate a line.
-                let starts = line_starts(&s);
-                let i = tok % starts.len();
-                let a = starts[i];
-                let b = starts.get(i + 1).copied().unwrap_or(s.len());
-                if kind % 10 == 7 {
-                    s.drain(a..b);
-                } else {
-                    let t = s[a..b].to_vec();
-                    s.splice(b..b, t);
-                }
-            }
-            _ => {
-                // Deep nesting: up to 2 000 arrays or inline tables.
-                let depth = 1 + len * 50;
-                let t = if tok % 2 == 0 {
-                    format!("{}{}", "[".repeat(depth), "]".repeat(depth))
-                } else {
-                    format!("{}1{}", "{ a = ".repeat(depth), " }".repeat(depth))
-                };
-                s.splice(at..at, t.chars());
-            }
-        }
-    }
-    s.into_iter().collect()
-}
-
-fn soup(tokens: &[&str], picks: &[usize]) -> String {
-    picks.iter().map(|&i| tokens[i % tokens.len()]).collect()
-}
-
-fn ops() -> impl Strategy<Value = Vec<Op>> {
-    prop::collection::vec((0u8..10, any::<usize>(), 0usize..40, any::<usize>()), 1..5)
-}
-
 /// The model's lines with the secret line inserted before line `at` (mod the count) and
 /// the lines after it mutated: the secret stands on a line of its own, outside any token.
 fn with_secret(at: usize, o: &[Op]) -> String {
@@ -214,18 +130,12 @@ fn case(text: &str, secret: bool) -> Result<bool, TestCaseError> {
 
 /// Run `cases` of the mutations and of the secret-line cases; (cases, accepted) each.
 fn fuzz(cases: u32) -> [(u32, u32); 2] {
-    let config = Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    };
-    let rng = || TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]);
     let ok = AtomicU32::new(0);
-    let mut runner = TestRunner::new_with_rng(config.clone(), rng());
+    let mut runner = fuzz::runner(cases);
     runner
         .run(
             &prop_oneof![
-                3 => ops().prop_map(|o| mutate(SEED, TOKENS, &o)),
+                3 => ops(10).prop_map(|o| mutate(SEED, TOKENS, &o)),
                 1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(TOKENS, &p)),
             ],
             |text| {
@@ -235,7 +145,7 @@ fn fuzz(cases: u32) -> [(u32, u32); 2] {
         )
         .unwrap();
     let first = (cases, ok.swap(0, Ordering::Relaxed));
-    let mut runner = TestRunner::new_with_rng(config, rng());
+    let mut runner = fuzz::runner(cases);
     runner
         .run(
             &(

@@ -21,7 +21,6 @@ use cosim::model::ModelInfo;
 use cosim::ssp;
 use cosim::system::{Overrides, SystemError};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 const ARM: &str = include_str!("../../modelDescription/ArmPlant.xml");
 const PRC: &str = include_str!("../../modelDescription/PrcController.xml");
@@ -374,14 +373,8 @@ fn case(ssd: &[u8], ssv: &[u8]) -> Result<bool, TestCaseError> {
 /// Run `cases` mutations of the SSD and of the SSV; (cases, accepted) per file.
 fn fuzz(cases: u32) -> [(u32, u32); 2] {
     let mut counts = [(0, 0); 2];
-    let config = Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    };
-    let rng = || TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]);
     let ok = AtomicU32::new(0);
-    let mut runner = TestRunner::new_with_rng(config.clone(), rng());
+    let mut runner = fmi2_testkit::fuzz::runner(cases);
     runner
         .run(
             &prop_oneof![
@@ -395,7 +388,7 @@ fn fuzz(cases: u32) -> [(u32, u32); 2] {
         )
         .unwrap();
     counts[0] = (cases, ok.swap(0, Ordering::Relaxed));
-    let mut runner = TestRunner::new_with_rng(config, rng());
+    let mut runner = fmi2_testkit::fuzz::runner(cases);
     runner
         .run(
             &prop_oneof![

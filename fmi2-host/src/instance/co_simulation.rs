@@ -131,75 +131,52 @@ impl Instance {
         self.check(F, s)
     }
 
+    /// One `fmi2Get*Status(kind, &value)` call: `init` is the value before the FMU writes.
+    fn status_query<T>(
+        &mut self,
+        name: &'static str,
+        f: Option<unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut T) -> fmi2Status>,
+        kind: StatusKind,
+        init: T,
+    ) -> CallResult<T> {
+        self.live(name)?;
+        let f = f.ok_or(CallError::NotExported(name))?;
+        let mut v = init;
+        // SAFETY: `c` is live and `v` a valid out-pointer of the function's value type.
+        let s = unsafe { f(self.c, kind.raw(), &mut v) };
+        self.check(name, s)?;
+        Ok(v)
+    }
+
     /// `fmi2GetStatus(kind)`: the status value it reports (any integer is kept as is).
     pub fn get_status(&mut self, kind: StatusKind) -> CallResult<fmi2Status> {
-        const F: &str = "fmi2GetStatus";
-        self.live(F)?;
-        let f = self.fns.fmi2GetStatus.ok_or(CallError::NotExported(F))?;
-        let mut v = fmi2Status(-1);
-        // SAFETY: valid out-pointer to an int-sized value.
-        let s = unsafe { f(self.c, kind.raw(), &mut v) };
-        self.check(F, s)?;
-        Ok(v)
+        let f = self.fns.fmi2GetStatus;
+        self.status_query("fmi2GetStatus", f, kind, fmi2Status(-1))
     }
 
     /// `fmi2GetRealStatus(kind)` (e.g. the last successful time after a discard).
     pub fn get_real_status(&mut self, kind: StatusKind) -> CallResult<f64> {
-        const F: &str = "fmi2GetRealStatus";
-        self.live(F)?;
-        let f = self
-            .fns
-            .fmi2GetRealStatus
-            .ok_or(CallError::NotExported(F))?;
-        let mut v = f64::NAN;
-        // SAFETY: valid out-pointer.
-        let s = unsafe { f(self.c, kind.raw(), &mut v) };
-        self.check(F, s)?;
-        Ok(v)
+        let f = self.fns.fmi2GetRealStatus;
+        self.status_query("fmi2GetRealStatus", f, kind, f64::NAN)
     }
 
     /// `fmi2GetIntegerStatus(kind)`.
     pub fn get_integer_status(&mut self, kind: StatusKind) -> CallResult<i32> {
-        const F: &str = "fmi2GetIntegerStatus";
-        self.live(F)?;
-        let f = self
-            .fns
-            .fmi2GetIntegerStatus
-            .ok_or(CallError::NotExported(F))?;
-        let mut v = 0;
-        // SAFETY: valid out-pointer.
-        let s = unsafe { f(self.c, kind.raw(), &mut v) };
-        self.check(F, s)?;
-        Ok(v)
+        let f = self.fns.fmi2GetIntegerStatus;
+        self.status_query("fmi2GetIntegerStatus", f, kind, 0)
     }
 
     /// `fmi2GetBooleanStatus(kind)` (e.g. whether the slave wants to terminate).
     pub fn get_boolean_status(&mut self, kind: StatusKind) -> CallResult<bool> {
-        const F: &str = "fmi2GetBooleanStatus";
-        self.live(F)?;
-        let f = self
-            .fns
-            .fmi2GetBooleanStatus
-            .ok_or(CallError::NotExported(F))?;
-        let mut v = 0;
-        // SAFETY: valid out-pointer.
-        let s = unsafe { f(self.c, kind.raw(), &mut v) };
-        self.check(F, s)?;
-        Ok(v != 0)
+        let f = self.fns.fmi2GetBooleanStatus;
+        self.status_query("fmi2GetBooleanStatus", f, kind, 0)
+            .map(|v| v != 0)
     }
 
     /// `fmi2GetStringStatus(kind)` (a NULL string is `None`).
     pub fn get_string_status(&mut self, kind: StatusKind) -> CallResult<Option<String>> {
-        const F: &str = "fmi2GetStringStatus";
-        self.live(F)?;
-        let f = self
-            .fns
-            .fmi2GetStringStatus
-            .ok_or(CallError::NotExported(F))?;
-        let mut v: fmi2String = std::ptr::null();
-        // SAFETY: valid out-pointer.
-        let s = unsafe { f(self.c, kind.raw(), &mut v) };
-        self.check(F, s)?;
-        Ok(status_string(v))
+        let f = self.fns.fmi2GetStringStatus;
+        self.status_query("fmi2GetStringStatus", f, kind, std::ptr::null())
+            .map(status_string)
     }
 }

@@ -114,9 +114,6 @@ impl Signal {
             Interpolation::Hold
         }
     }
-}
-
-impl Signal {
     /// The type of column `col` (Real until it is typed).
     pub fn column_type(&self, col: usize) -> VarType {
         match &self.data[col] {

@@ -14,126 +14,50 @@
 
 use std::path::Path;
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
-use cosim::model::ModelInfo;
 use cosim::signal::SignalTable;
 use cosim::system::{self, Overrides, Source, SystemError};
-use fmi2_testkit::fuzz::{self, mutate, ops, soup};
+use fmi2_testkit::fuzz;
 use proptest::prelude::*;
 
-const ARM: &str = include_str!("../../modelDescription/ArmPlant.xml");
-
-const COUNTER: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Counter" guid="{0}">
-  <CoSimulation modelIdentifier="Counter" canHandleVariableCommunicationStepSize="true"/>
-  <ModelVariables>
-    <ScalarVariable name="x" valueReference="0" causality="input" variability="continuous"><Real start="0"/></ScalarVariable>
-    <ScalarVariable name="n" valueReference="1" causality="output" variability="discrete" initial="calculated"><Integer/></ScalarVariable>
-    <ScalarVariable name="on" valueReference="2" causality="parameter" variability="fixed" initial="exact"><Boolean start="false"/></ScalarVariable>
-    <ScalarVariable name="label" valueReference="3" causality="parameter" variability="fixed" initial="exact"><String start="a"/></ScalarVariable>
-    <ScalarVariable name="k" valueReference="4" causality="input" variability="discrete"><Integer start="0"/></ScalarVariable>
-  </ModelVariables>
-  <ModelStructure>
-    <Outputs><Unknown index="2" dependencies=""/></Outputs>
-    <InitialUnknowns><Unknown index="2"/></InitialUnknowns>
-  </ModelStructure>
-</fmiModelDescription>"#;
-
-const SEED: &str = r#"name = "fuzz"
-start = 0.0
-stop = 2.0
-step = 0.05
-connections = ["drive.u1 -> ArmPlant.u1", "ArmPlant.y1 -> C.x", "C.n -> C.k"]
-record = ["ArmPlant.y1", "C.n", "drive.u2"]
-
-[[components]]
-name = "ArmPlant"
-fmu = "ArmPlant.fmu"
-parameters = { gain1 = 1.1, noise_seed = 3 }
-isolate = false
-
-[[components]]
-name = "C"
-fmu = "Counter.fmu"
-parameters = { on = true, label = "x" }
-check_step = false
-
-[[signals]]
-name = "drive"
-file = "drive.csv"
-interpolation = "linear"
-
-[report]
-tracking = [{ output = "ArmPlant.y1", reference = "drive.u1", label = "joint 1" }]
-controls = ["ArmPlant.u1"]
-period = 1.0
-plot = "all"
-"#;
+mod common;
+use common::SYSTEM_TOML as SEED;
 
 const CSV_SEED: &str = "# comment\ntime,u1,u2,\"s,1\"\n0,0.1,0,a\n1,0.1,0,\"b \"\"q\"\"\"\n1,0.2,1e3,c\n\n2.5,-0,inf,d\n";
 
-const SYS_TOKENS: &[&str] = &[
-    "[",
-    "]",
-    "{",
-    "}",
-    "\"",
-    "'",
-    "=",
-    ",",
-    "\n",
-    ".",
-    "->",
-    "#",
-    " ",
-    "0",
-    "-1",
-    "1e308",
-    "1e-320",
-    "nan",
-    "inf",
-    "-inf",
-    "\"\"\"",
-    "'''",
-    "\\u0000",
-    "\\",
-    "\\x",
-    "[[components]]",
-    "[[signals]]",
-    "[report]",
-    "[components]",
-    "name",
-    "fmu",
-    "stop",
-    "step",
-    "start",
-    "parameters",
-    "connections",
-    "record",
-    "isolate",
-    "preload",
-    "ArmPlant",
-    "ArmPlant.y1",
-    "C.n",
-    "drive.u9",
-    "drive.u1 -> C.x",
-    "true",
-    "1979-05-27T07:32:00Z",
-    "\t",
-    "é",
-    "\u{0}",
-    "0x7fffffff",
-    "2147483648",
-    "_",
-    "+",
-    "period",
-    "\"C.on\"",
-    "tracking",
-    "a.b.c",
-    "\r\n",
-];
+/// The format's keys and values after TOML's own tokens.
+fn sys_tokens() -> Vec<&'static str> {
+    fuzz::toml_tokens(&[
+        "->",
+        "\\x",
+        "[[components]]",
+        "[[signals]]",
+        "[report]",
+        "[components]",
+        "name",
+        "fmu",
+        "stop",
+        "step",
+        "start",
+        "parameters",
+        "connections",
+        "record",
+        "isolate",
+        "preload",
+        "ArmPlant",
+        "ArmPlant.y1",
+        "C.n",
+        "drive.u9",
+        "drive.u1 -> C.x",
+        "0x7fffffff",
+        "2147483648",
+        "period",
+        "\"C.on\"",
+        "tracking",
+        "a.b.c",
+    ])
+}
 
 const CSV_TOKENS: &[&str] = &[
     ",", "\"", "\n", "\r\n", "#", " ", "time", "0", "-1", "1e308", "nan", "inf", "1e999", "\"\"",
@@ -153,30 +77,13 @@ fn stub_dir() -> &'static Path {
     .path()
 }
 
-fn infos() -> &'static (ModelInfo, ModelInfo) {
-    static I: OnceLock<(ModelInfo, ModelInfo)> = OnceLock::new();
-    I.get_or_init(|| {
-        (
-            ModelInfo::from_xml(ARM).unwrap(),
-            ModelInfo::from_xml(COUNTER).unwrap(),
-        )
-    })
-}
-
 fn load(text: &str) -> Result<system::System, SystemError> {
     let src = Source {
         name: "sys.toml".into(),
         text,
         base_dir: stub_dir().to_path_buf(),
     };
-    let stub = |p: &Path| -> anyhow::Result<ModelInfo> {
-        match p.file_name().and_then(|n| n.to_str()) {
-            Some("ArmPlant.fmu") => Ok(infos().0.clone()),
-            Some("Counter.fmu") => Ok(infos().1.clone()),
-            _ => anyhow::bail!("not a stub FMU"),
-        }
-    };
-    system::load(&src, &Overrides::default(), &stub)
+    system::load(&src, &Overrides::default(), &common::loader)
 }
 
 /// Whether a rendered problem names where it is.
@@ -236,37 +143,13 @@ fn signal_case(text: &str) -> Result<bool, TestCaseError> {
 
 /// Run `cases` of each generator for both readers; (cases, accepted) per reader.
 fn fuzz(cases: u32) -> [(u32, u32); 2] {
-    let mut counts = [(0, 0); 2];
-    let ok = AtomicU32::new(0);
-    let mut runner = fuzz::runner(cases);
-    runner
-        .run(
-            &prop_oneof![
-                3 => ops(5).prop_map(|o| mutate(SEED, SYS_TOKENS, &o)),
-                1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(SYS_TOKENS, &p)),
-            ],
-            |text| {
-                ok.fetch_add(u32::from(system_case(&text)?), Ordering::Relaxed);
-                Ok(())
-            },
-        )
-        .unwrap();
-    counts[0] = (cases, ok.swap(0, Ordering::Relaxed));
-    let mut runner = fuzz::runner(cases);
-    runner
-        .run(
-            &prop_oneof![
-                3 => ops(5).prop_map(|o| mutate(CSV_SEED, CSV_TOKENS, &o)),
-                1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(CSV_TOKENS, &p)),
-            ],
-            |text| {
-                ok.fetch_add(u32::from(signal_case(&text)?), Ordering::Relaxed);
-                Ok(())
-            },
-        )
-        .unwrap();
-    counts[1] = (cases, ok.load(Ordering::Relaxed));
-    counts
+    let sys = fuzz::count_accepted(cases, fuzz::texts(SEED, sys_tokens(), 5), |t| {
+        system_case(t)
+    });
+    let sig = fuzz::count_accepted(cases, fuzz::texts(CSV_SEED, CSV_TOKENS.to_vec(), 5), |t| {
+        signal_case(t)
+    });
+    [(cases, sys), (cases, sig)]
 }
 
 #[test]

@@ -7,43 +7,11 @@
 use std::io::Write;
 use std::path::Path;
 
-use cosim::model::ModelInfo;
 use cosim::ssp::{self, SspSystem};
 use cosim::system::{Node, Overrides, SystemError, Value};
 
-const ARM: &str = include_str!("../../modelDescription/ArmPlant.xml");
-const PRC: &str = include_str!("../../modelDescription/PrcController.xml");
-
-/// A gain with an input in rad and an output in deg.
-const GAIN: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Gain" guid="{0}">
-  <CoSimulation modelIdentifier="Gain" canHandleVariableCommunicationStepSize="true"/>
-  <UnitDefinitions><Unit name="rad"/><Unit name="deg"/></UnitDefinitions>
-  <DefaultExperiment stepSize="0.05"/>
-  <ModelVariables>
-    <ScalarVariable name="u" valueReference="0" causality="input" variability="continuous"><Real unit="rad" start="0"/></ScalarVariable>
-    <ScalarVariable name="y" valueReference="1" causality="output" variability="continuous" initial="calculated"><Real unit="deg"/></ScalarVariable>
-    <ScalarVariable name="k" valueReference="2" causality="parameter" variability="fixed" initial="exact"><Real unit="deg" start="1"/></ScalarVariable>
-  </ModelVariables>
-  <ModelStructure>
-    <Outputs><Unknown index="2" dependencies=""/></Outputs>
-    <InitialUnknowns><Unknown index="2"/></InitialUnknowns>
-  </ModelStructure>
-</fmiModelDescription>"#;
-
-fn loader(p: &Path) -> anyhow::Result<ModelInfo> {
-    let name = p.file_name().unwrap().to_string_lossy();
-    let xml = if name.contains("ArmPlant") {
-        ARM
-    } else if name.contains("PrcController") {
-        PRC
-    } else if name.contains("Gain") {
-        GAIN
-    } else {
-        anyhow::bail!("not an FMU: {name}")
-    };
-    ModelInfo::from_xml(xml)
-}
+mod common;
+use common::{CTRL_SET, FOREIGN_SSD, loader};
 
 const HEAD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -54,92 +22,10 @@ const HEAD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
     name="model" version="1.0">
 "#;
 
-/// A foreign-style SSD (OMSimulator-like): the components sit in the sub-system "loop",
-/// whose connectors carry y1 out and back in; parameters come from an inline set mapped
-/// by an inline ssm:ParameterMapping (a rename with a linear transformation) and from an
-/// .ssv of bare names bound to the top-level system with prefix="loop.PrcController.";
-/// one name reaches no element (ignored, as the standard says).
+/// The foreign-style SSD of `tests/data/foreign.ssd` (see [`common::FOREIGN_SSD`]).
 fn foreign() -> String {
-    format!(
-        r#"{HEAD}  <ssd:System name="root">
-    <ssd:ParameterBindings>
-      <ssd:ParameterBinding>
-        <ssd:ParameterValues>
-          <ssv:ParameterSet version="1.0" name="outer">
-            <ssv:Parameters>
-              <ssv:Parameter name="loop.ctrl.observer_weight"><ssv:Real value="2.0"/></ssv:Parameter>
-              <ssv:Parameter name="loop.ArmPlant.gain1"><ssv:Real value="3"/></ssv:Parameter>
-              <ssv:Parameter name="loop.nobody.x"><ssv:Real value="3"/></ssv:Parameter>
-            </ssv:Parameters>
-          </ssv:ParameterSet>
-        </ssd:ParameterValues>
-        <ssd:ParameterMapping>
-          <ssm:ParameterMapping version="1.0">
-            <ssm:MappingEntry source="loop.ctrl.observer_weight" target="loop.PrcController.rob">
-              <ssc:LinearTransformation factor="5000" offset="1"/>
-            </ssm:MappingEntry>
-          </ssm:ParameterMapping>
-        </ssd:ParameterMapping>
-      </ssd:ParameterBinding>
-      <ssd:ParameterBinding source="resources/ctrl%20set.ssv" prefix="loop.PrcController."/>
-    </ssd:ParameterBindings>
-    <ssd:Elements>
-      <ssd:System name="loop">
-        <ssd:Connectors>
-          <ssd:Connector name="y1_out" kind="output"><ssc:Real unit="deg"/></ssd:Connector>
-          <ssd:Connector name="y1_in" kind="input"><ssc:Real unit="deg"/></ssd:Connector>
-        </ssd:Connectors>
-        <ssd:Elements>
-          <ssd:Component name="ArmPlant" type="application/x-fmu-sharedlibrary" source="resources/0001_ArmPlant.fmu">
-            <ssd:Connectors>
-              <ssd:Connector name="u1" kind="input"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="u2" kind="input"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="y1" kind="output"><ssc:Real/><ssd:ConnectorGeometry x="1" y="0.5"/></ssd:Connector>
-              <ssd:Connector name="y2" kind="output"/>
-            </ssd:Connectors>
-            <ssd:ElementGeometry x1="10" y1="-10" x2="30" y2="10"/>
-          </ssd:Component>
-          <ssd:Component name="PrcController" source="resources/0002_PrcController.fmu">
-            <ssd:Connectors>
-              <ssd:Connector name="y1" kind="input"/>
-              <ssd:Connector name="y2" kind="input"/>
-              <ssd:Connector name="u1" kind="output"/>
-              <ssd:Connector name="u2" kind="output"/>
-            </ssd:Connectors>
-          </ssd:Component>
-        </ssd:Elements>
-        <ssd:Connections>
-          <ssd:Connection startElement="ArmPlant" startConnector="y1" endConnector="y1_out"/>
-          <ssd:Connection startConnector="y1_in" endElement="PrcController" endConnector="y1" suppressUnitConversion="true"/>
-          <ssd:Connection startElement="ArmPlant" startConnector="y2" endElement="PrcController" endConnector="y2" suppressUnitConversion="false">
-            <ssd:ConnectionGeometry pointsX="1 2" pointsY="3 4"/>
-          </ssd:Connection>
-          <ssd:Connection startElement="PrcController" startConnector="u1" endElement="ArmPlant" endConnector="u1"/>
-          <ssd:Connection startElement="PrcController" startConnector="u2" endElement="ArmPlant" endConnector="u2"/>
-        </ssd:Connections>
-      </ssd:System>
-    </ssd:Elements>
-    <ssd:Connections>
-      <ssd:Connection startElement="loop" startConnector="y1_out" endElement="loop" endConnector="y1_in"/>
-    </ssd:Connections>
-    <ssd:Annotations>
-      <ssc:Annotation type="org.openmodelica"><oms:Annotations><oms:SimulationInformation/></oms:Annotations></ssc:Annotation>
-    </ssd:Annotations>
-  </ssd:System>
-  <ssd:DefaultExperiment startTime="1.0" stopTime="3.0"/>
-</ssd:SystemStructureDescription>
-"#
-    )
+    FOREIGN_SSD.to_owned()
 }
-
-const CTRL_SET: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
-<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="ctrl">
-  <ssv:Parameters>
-    <ssv:Parameter name="Np"><ssv:Integer value="25"/></ssv:Parameter>
-    <ssv:Parameter name="harmonics"><ssv:Integer value="3"/></ssv:Parameter>
-  </ssv:Parameters>
-</ssv:ParameterSet>
-"#;
 
 /// A folder with the SSD, the (empty) FMU files and the .ssv files.
 fn folder(ssd: &str, extra: &[(&str, &str)]) -> tempfile::TempDir {

@@ -14,98 +14,15 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
-use cosim::model::ModelInfo;
 use cosim::ssp;
 use cosim::system::{Overrides, SystemError};
+use fmi2_testkit::fuzz;
 use proptest::prelude::*;
 
-const ARM: &str = include_str!("../../modelDescription/ArmPlant.xml");
-const PRC: &str = include_str!("../../modelDescription/PrcController.xml");
-
-const SSD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
-<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
-    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
-    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
-    xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping"
-    name="model" version="1.0">
-  <ssd:System name="root">
-    <ssd:ParameterBindings>
-      <ssd:ParameterBinding>
-        <ssd:ParameterValues>
-          <ssv:ParameterSet version="1.0" name="outer">
-            <ssv:Parameters>
-              <ssv:Parameter name="loop.ctrl.observer_weight"><ssv:Real value="2.0"/></ssv:Parameter>
-              <ssv:Parameter name="loop.ArmPlant.gain1"><ssv:Real value="3"/></ssv:Parameter>
-              <ssv:Parameter name="loop.nobody.x"><ssv:Real value="3"/></ssv:Parameter>
-            </ssv:Parameters>
-          </ssv:ParameterSet>
-        </ssd:ParameterValues>
-        <ssd:ParameterMapping>
-          <ssm:ParameterMapping version="1.0">
-            <ssm:MappingEntry source="loop.ctrl.observer_weight" target="loop.PrcController.rob">
-              <ssc:LinearTransformation factor="5000" offset="1"/>
-            </ssm:MappingEntry>
-          </ssm:ParameterMapping>
-        </ssd:ParameterMapping>
-      </ssd:ParameterBinding>
-      <ssd:ParameterBinding source="resources/ctrl%20set.ssv" prefix="loop.PrcController."/>
-    </ssd:ParameterBindings>
-    <ssd:Elements>
-      <ssd:System name="loop">
-        <ssd:Connectors>
-          <ssd:Connector name="y1_out" kind="output"><ssc:Real unit="deg"/></ssd:Connector>
-          <ssd:Connector name="y1_in" kind="input"><ssc:Real unit="deg"/></ssd:Connector>
-        </ssd:Connectors>
-        <ssd:Elements>
-          <ssd:Component name="ArmPlant" type="application/x-fmu-sharedlibrary" source="resources/ArmPlant.fmu">
-            <ssd:Connectors>
-              <ssd:Connector name="u1" kind="input"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="u2" kind="input"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="y1" kind="output"><ssc:Real/><ssd:ConnectorGeometry x="1" y="0.5"/></ssd:Connector>
-              <ssd:Connector name="y2" kind="output"/>
-            </ssd:Connectors>
-            <ssd:ElementGeometry x1="10" y1="-10" x2="30" y2="10"/>
-          </ssd:Component>
-          <ssd:Component name="PrcController" source="resources/PrcController.fmu">
-            <ssd:Connectors>
-              <ssd:Connector name="y1" kind="input"/>
-              <ssd:Connector name="y2" kind="input"/>
-              <ssd:Connector name="u1" kind="output"/>
-              <ssd:Connector name="u2" kind="output"/>
-            </ssd:Connectors>
-          </ssd:Component>
-        </ssd:Elements>
-        <ssd:Connections>
-          <ssd:Connection startElement="ArmPlant" startConnector="y1" endConnector="y1_out"/>
-          <ssd:Connection startConnector="y1_in" endElement="PrcController" endConnector="y1" suppressUnitConversion="true"/>
-          <ssd:Connection startElement="ArmPlant" startConnector="y2" endElement="PrcController" endConnector="y2">
-            <ssd:ConnectionGeometry pointsX="1 2" pointsY="3 4"/>
-          </ssd:Connection>
-          <ssd:Connection startElement="PrcController" startConnector="u1" endElement="ArmPlant" endConnector="u1"/>
-          <ssd:Connection startElement="PrcController" startConnector="u2" endElement="ArmPlant" endConnector="u2"/>
-        </ssd:Connections>
-      </ssd:System>
-    </ssd:Elements>
-    <ssd:Connections>
-      <ssd:Connection startElement="loop" startConnector="y1_out" endElement="loop" endConnector="y1_in"/>
-    </ssd:Connections>
-  </ssd:System>
-  <ssd:DefaultExperiment startTime="1.0" stopTime="3.0"/>
-</ssd:SystemStructureDescription>
-"#;
-
-const SSV: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
-<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="ctrl">
-  <ssv:Parameters>
-    <ssv:Parameter name="Np"><ssv:Integer value="25"/></ssv:Parameter>
-    <ssv:Parameter name="harmonics"><ssv:Integer value="3"/></ssv:Parameter>
-    <ssv:Parameter name="rc"><ssv:Real value="0.2" unit="s"/></ssv:Parameter>
-  </ssv:Parameters>
-</ssv:ParameterSet>
-"#;
+mod common;
+use common::{CTRL_SET as SSV, FOREIGN_SSD as SSD};
 
 const TOKENS: &[&str] = &[
     "<",
@@ -188,30 +105,18 @@ fn package() -> &'static Path {
         let d = tempfile::tempdir().unwrap();
         let res = d.path().join("resources");
         std::fs::create_dir_all(&res).unwrap();
-        for f in ["ArmPlant.fmu", "PrcController.fmu", "Gain.fmu"] {
+        for f in [
+            "0001_ArmPlant.fmu",
+            "0002_PrcController.fmu",
+            "ArmPlant.fmu",
+            "PrcController.fmu",
+            "Gain.fmu",
+        ] {
             std::fs::write(res.join(f), b"").unwrap();
         }
         d
     })
     .path()
-}
-
-fn infos() -> &'static (ModelInfo, ModelInfo) {
-    static I: OnceLock<(ModelInfo, ModelInfo)> = OnceLock::new();
-    I.get_or_init(|| {
-        (
-            ModelInfo::from_xml(ARM).unwrap(),
-            ModelInfo::from_xml(PRC).unwrap(),
-        )
-    })
-}
-
-fn stub(p: &Path) -> anyhow::Result<ModelInfo> {
-    match p.file_name().and_then(|n| n.to_str()) {
-        Some("ArmPlant.fmu") => Ok(infos().0.clone()),
-        Some("PrcController.fmu") => Ok(infos().1.clone()),
-        _ => anyhow::bail!("not a stub FMU"),
-    }
 }
 
 fn ssd_path() -> PathBuf {
@@ -222,7 +127,7 @@ fn load(ssd: &[u8], ssv: &[u8]) -> Result<ssp::SspSystem, SystemError> {
     let dir = package();
     std::fs::write(dir.join("resources/ctrl set.ssv"), ssv).unwrap();
     std::fs::write(ssd_path(), ssd).unwrap();
-    ssp::load(&ssd_path(), None, &Overrides::default(), &stub)
+    ssp::load(&ssd_path(), None, &Overrides::default(), &common::loader)
 }
 
 /// Whether `rest` starts with `file:<line>`.
@@ -262,87 +167,13 @@ fn names_a_place(p: &str) -> bool {
     })
 }
 
-/// A mutation: (kind, position, length, token).
-type Op = (u8, usize, usize, usize);
-
-fn line_starts(s: &[u8]) -> Vec<usize> {
-    std::iter::once(0)
-        .chain(
-            s.iter()
-                .enumerate()
-                .filter(|(_, b)| **b == b'\n')
-                .map(|(i, _)| i + 1),
-        )
-        .collect()
-}
-
-fn mutate(seed: &str, tokens: &[&str], ops: &[Op]) -> Vec<u8> {
-    let mut s = seed.as_bytes().to_vec();
-    for &(kind, pos, len, tok) in ops {
-        let n = s.len().max(1);
-        let at = (pos % n).min(s.len());
-        let end = (at + len).min(s.len());
-        match kind % 10 {
-            0 | 1 => {
-                let t = tokens[tok % tokens.len()].as_bytes();
-                s.splice(at..at, t.iter().copied());
-            }
-            2 => {
-                s.drain(at..end);
-            }
-            3 => {
-                let t = s[at..end].to_vec();
-                s.splice(end..end, t);
-            }
-            4 => {
-                // Swap two lines.
-                let mut lines: Vec<Vec<u8>> =
-                    s.split(|&b| b == b'\n').map(<[u8]>::to_vec).collect();
-                let k = lines.len();
-                lines.swap(at % k, tok % k);
-                s = lines.join(&b'\n');
-            }
-            5 => {
-                // Flip bits of a byte.
-                if at < s.len() {
-                    s[at] ^= (tok as u8) | 1;
-                }
-            }
-            6 => s.truncate(at),
-            7 | 8 => {
-                // Remove or duplicate a line.
-                let starts = line_starts(&s);
-                let i = tok % starts.len();
-                let a = starts[i];
-                let b = starts.get(i + 1).copied().unwrap_or(s.len());
-                if kind % 10 == 7 {
-                    s.drain(a..b);
-                } else {
-                    let t = s[a..b].to_vec();
-                    s.splice(b..b, t);
-                }
-            }
-            _ => {
-                // Deep nesting: up to 2 000 elements around nothing.
-                let depth = 1 + len * 50;
-                let mut t = "<ssd:Elements>".repeat(depth).into_bytes();
-                t.extend("</ssd:Elements>".repeat(depth).into_bytes());
-                s.splice(at..at, t);
-            }
-        }
-    }
-    s
-}
-
-fn soup(tokens: &[&str], picks: &[usize]) -> Vec<u8> {
-    picks
-        .iter()
-        .flat_map(|&i| tokens[i % tokens.len()].bytes())
-        .collect()
-}
-
-fn ops() -> impl Strategy<Value = Vec<Op>> {
-    prop::collection::vec((0u8..10, any::<usize>(), 0usize..40, any::<usize>()), 1..5)
+/// `depth` nested `ssd:Elements` around nothing (the mutator's kind 9).
+fn nest(depth: usize, _: usize) -> String {
+    format!(
+        "{}{}",
+        "<ssd:Elements>".repeat(depth),
+        "</ssd:Elements>".repeat(depth)
+    )
 }
 
 /// One case; `Ok(true)` if it loaded.
@@ -372,37 +203,13 @@ fn case(ssd: &[u8], ssv: &[u8]) -> Result<bool, TestCaseError> {
 
 /// Run `cases` mutations of the SSD and of the SSV; (cases, accepted) per file.
 fn fuzz(cases: u32) -> [(u32, u32); 2] {
-    let mut counts = [(0, 0); 2];
-    let ok = AtomicU32::new(0);
-    let mut runner = fmi2_testkit::fuzz::runner(cases);
-    runner
-        .run(
-            &prop_oneof![
-                3 => ops().prop_map(|o| mutate(SSD, TOKENS, &o)),
-                1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(TOKENS, &p)),
-            ],
-            |ssd| {
-                ok.fetch_add(u32::from(case(&ssd, SSV.as_bytes())?), Ordering::Relaxed);
-                Ok(())
-            },
-        )
-        .unwrap();
-    counts[0] = (cases, ok.swap(0, Ordering::Relaxed));
-    let mut runner = fmi2_testkit::fuzz::runner(cases);
-    runner
-        .run(
-            &prop_oneof![
-                3 => ops().prop_map(|o| mutate(SSV, TOKENS, &o)),
-                1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(TOKENS, &p)),
-            ],
-            |ssv| {
-                ok.fetch_add(u32::from(case(SSD.as_bytes(), &ssv)?), Ordering::Relaxed);
-                Ok(())
-            },
-        )
-        .unwrap();
-    counts[1] = (cases, ok.load(Ordering::Relaxed));
-    counts
+    let ssd = fuzz::count_accepted(cases, fuzz::byte_texts(SSD.into(), TOKENS, nest), |ssd| {
+        case(ssd, SSV.as_bytes())
+    });
+    let ssv = fuzz::count_accepted(cases, fuzz::byte_texts(SSV.into(), TOKENS, nest), |ssv| {
+        case(SSD.as_bytes(), ssv)
+    });
+    [(cases, ssd), (cases, ssv)]
 }
 
 // One test runs the fuzzer at a time: the cases share the package folder.

@@ -1,14 +1,18 @@
 //! Text mutations for the fuzz tests of the workspace's readers (system files, signal
-//! CSVs, sweep files, model files): one mutator and one fixed-seed runner, so every
-//! reader is fuzzed the same way and a case sequence is reproducible.
+//! CSVs, sweep files, model files, SSP packages): one mutator, one vocabulary of TOML and
+//! one fixed-seed runner, so every reader is fuzzed the same way and a case sequence is
+//! reproducible.
 //!
 //! A mutation is `(kind, position, length, token)`; [`ops`] draws 1–4 of them with kinds
 //! below `kinds`. Kinds 0–4 are structure-blind (insert a token, delete, duplicate a range,
-//! swap two lines); 5–8 flip bits of a character, truncate, remove or duplicate a line; 9
-//! inserts up to 2 000 levels of TOML nesting (arrays or inline tables).
+//! swap two lines); 5–8 flip bits of a character (or byte), truncate, remove or duplicate
+//! a line; 9 inserts up to 2 000 levels of the format's nesting (TOML arrays or inline
+//! tables for [`mutate`], the caller's for [`mutate_bytes`]).
+
+use std::cell::Cell;
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 
 /// A mutation: (kind, position, length, token).
 pub type Op = (u8, usize, usize, usize);
@@ -37,27 +41,101 @@ pub fn soup(tokens: &[&str], picks: &[usize]) -> String {
     picks.iter().map(|&i| tokens[i % tokens.len()]).collect()
 }
 
-fn line_starts(s: &[char]) -> Vec<usize> {
+/// TOML's syntax and edge values, which every TOML reader's fuzz test inserts; a test
+/// appends the keys and values of its own format ([`toml_tokens`]).
+pub const TOML_TOKENS: &[&str] = &[
+    "[",
+    "]",
+    "{",
+    "}",
+    "\"",
+    "'",
+    "=",
+    ",",
+    "\n",
+    ".",
+    "#",
+    " ",
+    "0",
+    "-1",
+    "1e308",
+    "1e-320",
+    "nan",
+    "inf",
+    "-inf",
+    "\"\"\"",
+    "'''",
+    "\\u0000",
+    "\\",
+    "true",
+    "1979-05-27T07:32:00Z",
+    "\t",
+    "é",
+    "\u{0}",
+    "\r\n",
+    "_",
+    "+",
+];
+
+/// [`TOML_TOKENS`] followed by `own` (a format's keys and values).
+pub fn toml_tokens(own: &[&'static str]) -> Vec<&'static str> {
+    [TOML_TOKENS, own].concat()
+}
+
+/// What a mutation works on: a character of a text, or a byte of a file.
+trait Unit: Copy + PartialEq {
+    const NEWLINE: Self;
+    fn units(s: &str) -> Vec<Self>;
+    /// The unit with low bits flipped by `tok` (still a unit).
+    fn flip(self, tok: usize) -> Self;
+}
+
+impl Unit for char {
+    const NEWLINE: char = '\n';
+    fn units(s: &str) -> Vec<char> {
+        s.chars().collect()
+    }
+    fn flip(self, tok: usize) -> char {
+        char::from_u32(u32::from(self) ^ (tok as u32 & 0xff | 1)).unwrap_or('\u{fffd}')
+    }
+}
+
+impl Unit for u8 {
+    const NEWLINE: u8 = b'\n';
+    fn units(s: &str) -> Vec<u8> {
+        s.as_bytes().to_vec()
+    }
+    fn flip(self, tok: usize) -> u8 {
+        self ^ ((tok as u8) | 1)
+    }
+}
+
+fn line_starts<T: Unit>(s: &[T]) -> Vec<usize> {
     std::iter::once(0)
         .chain(
             s.iter()
                 .enumerate()
-                .filter(|(_, c)| **c == '\n')
+                .filter(|(_, c)| **c == T::NEWLINE)
                 .map(|(i, _)| i + 1),
         )
         .collect()
 }
 
-/// `seed` with `ops` applied in order (the result stays valid UTF-8).
-pub fn mutate(seed: &str, tokens: &[&str], ops: &[Op]) -> String {
-    let mut s: Vec<char> = seed.chars().collect();
+/// The one mutator: `seed` with `ops` applied in order; kind 9 inserts `nest(depth, tok)`.
+fn apply<T: Unit>(
+    seed: &str,
+    tokens: &[&str],
+    ops: &[Op],
+    nest: &dyn Fn(usize, usize) -> String,
+) -> Vec<T> {
+    let mut s = T::units(seed);
     for &(kind, pos, len, tok) in ops {
         let n = s.len().max(1);
         let at = (pos % n).min(s.len());
         let end = (at + len).min(s.len());
         match kind % 10 {
             0 | 1 => {
-                let t: Vec<char> = tokens[tok % tokens.len()].chars().collect();
+                let t = T::units(tokens[tok % tokens.len()]);
                 s.splice(at..at, t);
             }
             2 => {
@@ -69,17 +147,15 @@ pub fn mutate(seed: &str, tokens: &[&str], ops: &[Op]) -> String {
             }
             4 => {
                 // Swap two lines.
-                let text: String = s.iter().collect();
-                let mut lines: Vec<&str> = text.split('\n').collect();
+                let mut lines: Vec<Vec<T>> =
+                    s.split(|c| *c == T::NEWLINE).map(<[T]>::to_vec).collect();
                 let k = lines.len();
                 lines.swap(at % k, tok % k);
-                s = lines.join("\n").chars().collect();
+                s = lines.join(&T::NEWLINE);
             }
             5 => {
-                // Flip bits of a character (staying a character).
                 if at < s.len() {
-                    let c = u32::from(s[at]) ^ (tok as u32 & 0xff | 1);
-                    s[at] = char::from_u32(c).unwrap_or('\u{fffd}');
+                    s[at] = s[at].flip(tok);
                 }
             }
             6 => s.truncate(at),
@@ -97,18 +173,84 @@ pub fn mutate(seed: &str, tokens: &[&str], ops: &[Op]) -> String {
                 }
             }
             _ => {
-                // Deep nesting: up to 2 000 arrays or inline tables.
-                let depth = 1 + len * 50;
-                let t = if tok % 2 == 0 {
-                    format!("{}{}", "[".repeat(depth), "]".repeat(depth))
-                } else {
-                    format!("{}1{}", "{ a = ".repeat(depth), " }".repeat(depth))
-                };
-                s.splice(at..at, t.chars());
+                // Deep nesting: up to 2 000 levels.
+                let t = T::units(&nest(1 + len * 50, tok));
+                s.splice(at..at, t);
             }
         }
     }
-    s.into_iter().collect()
+    s
+}
+
+/// `depth` levels of TOML arrays (even `tok`) or inline tables (odd `tok`).
+fn toml_nesting(depth: usize, tok: usize) -> String {
+    if tok % 2 == 0 {
+        format!("{}{}", "[".repeat(depth), "]".repeat(depth))
+    } else {
+        format!("{}1{}", "{ a = ".repeat(depth), " }".repeat(depth))
+    }
+}
+
+/// `seed` with `ops` applied in order, character by character (the result stays valid
+/// UTF-8); kind 9 nests TOML arrays or inline tables.
+pub fn mutate(seed: &str, tokens: &[&str], ops: &[Op]) -> String {
+    apply::<char>(seed, tokens, ops, &toml_nesting)
+        .into_iter()
+        .collect()
+}
+
+/// `seed` with `ops` applied in order, byte by byte (the result may be invalid UTF-8);
+/// kind 9 inserts `nest(depth, token)`, the format's own deep nesting.
+pub fn mutate_bytes(
+    seed: &str,
+    tokens: &[&str],
+    ops: &[Op],
+    nest: &dyn Fn(usize, usize) -> String,
+) -> Vec<u8> {
+    apply::<u8>(seed, tokens, ops, nest)
+}
+
+/// Three of four cases mutate `seed` with kinds below `kinds`; one is a token soup.
+pub fn texts(
+    seed: &'static str,
+    tokens: Vec<&'static str>,
+    kinds: u8,
+) -> impl Strategy<Value = String> {
+    let soup_tokens = tokens.clone();
+    prop_oneof![
+        3 => ops(kinds).prop_map(move |o| mutate(seed, &tokens, &o)),
+        1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(move |p| soup(&soup_tokens, &p)),
+    ]
+}
+
+/// [`texts`] byte by byte with every kind, `nest` the format's deep nesting.
+pub fn byte_texts(
+    seed: String,
+    tokens: &'static [&'static str],
+    nest: fn(usize, usize) -> String,
+) -> impl Strategy<Value = Vec<u8>> {
+    prop_oneof![
+        3 => ops(10).prop_map(move |o| mutate_bytes(&seed, tokens, &o, &nest)),
+        1 => prop::collection::vec(any::<usize>(), 0..60)
+            .prop_map(move |p| soup(tokens, &p).into_bytes()),
+    ]
+}
+
+/// Runs `cases` inputs drawn from `inputs` (the fixed seed) through `case` and returns
+/// how many it accepted (`Ok(true)`); a failing case panics with the shrunk input.
+pub fn count_accepted<S: Strategy>(
+    cases: u32,
+    inputs: S,
+    case: impl Fn(&S::Value) -> Result<bool, TestCaseError>,
+) -> u32 {
+    let ok = Cell::new(0u32);
+    runner(cases)
+        .run(&inputs, |x| {
+            ok.set(ok.get() + u32::from(case(&x)?));
+            Ok(())
+        })
+        .unwrap();
+    ok.get()
 }
 
 #[cfg(test)]

@@ -14,10 +14,9 @@
 //! `hundred_thousand_cases` runs 100 000 each and prints counts and times:
 //! `cargo test --release -p prc --test model_fuzz -- --ignored --nocapture`.
 
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
-use fmi2_testkit::fuzz::{self, Op, mutate, ops, soup};
+use fmi2_testkit::fuzz::{self, Op, mutate};
 use prc::model::{ModelError, TfModel};
 use proptest::prelude::*;
 
@@ -25,60 +24,32 @@ const SEED: &str = include_str!("../../models/arm.toml");
 
 const SECRET: &str = "root:x:0:0:root:/root:/bin/bash";
 
-const TOKENS: &[&str] = &[
-    "[",
-    "]",
-    "{",
-    "}",
-    "\"",
-    "'",
-    "=",
-    ",",
-    "\n",
-    ".",
-    "#",
-    " ",
-    "0",
-    "-1",
-    "1e308",
-    "1e309",
-    "1e-320",
-    "nan",
-    "inf",
-    "-inf",
-    "0x10",
-    "9223372036854775807",
-    "\"\"\"",
-    "'''",
-    "\\u0000",
-    "\\",
-    "[G11]",
-    "[G13]",
-    "[G3]",
-    "[[G21]]",
-    "G22.num = [1]",
-    "name",
-    "inputs",
-    "outputs",
-    "num",
-    "den",
-    "\"u1\"",
-    "\"\"",
-    "\n\"\" = 1\n",
-    "\"y1\", \"y3\"",
-    "[0, 0]",
-    "[0]",
-    "[1]",
-    "[]",
-    "true",
-    "1979-05-27T07:32:00Z",
-    "\t",
-    "é",
-    "\u{0}",
-    "\r\n",
-    "_",
-    "+",
-];
+/// The model file's keys and values after TOML's own tokens.
+fn tokens() -> Vec<&'static str> {
+    fuzz::toml_tokens(&[
+        "1e309",
+        "0x10",
+        "9223372036854775807",
+        "[G11]",
+        "[G13]",
+        "[G3]",
+        "[[G21]]",
+        "G22.num = [1]",
+        "name",
+        "inputs",
+        "outputs",
+        "num",
+        "den",
+        "\"u1\"",
+        "\"\"",
+        "\n\"\" = 1\n",
+        "\"y1\", \"y3\"",
+        "[0, 0]",
+        "[0]",
+        "[1]",
+        "[]",
+    ])
+}
 
 /// The model's lines with the secret line inserted before line `at` (mod the count) and
 /// the lines after it mutated: the secret stands on a line of its own, outside any token.
@@ -86,7 +57,7 @@ fn with_secret(at: usize, o: &[Op]) -> String {
     let lines: Vec<&str> = SEED.lines().collect();
     let k = at % (lines.len() + 1);
     let head = lines[..k].join("\n");
-    let tail = mutate(&lines[k..].join("\n"), TOKENS, o);
+    let tail = mutate(&lines[k..].join("\n"), &tokens(), o);
     if k == 0 {
         format!("{SECRET}\n{tail}")
     } else {
@@ -130,36 +101,21 @@ fn case(text: &str, secret: bool) -> Result<bool, TestCaseError> {
 
 /// Run `cases` of the mutations and of the secret-line cases; (cases, accepted) each.
 fn fuzz(cases: u32) -> [(u32, u32); 2] {
-    let ok = AtomicU32::new(0);
-    let mut runner = fuzz::runner(cases);
-    runner
-        .run(
-            &prop_oneof![
-                3 => ops(10).prop_map(|o| mutate(SEED, TOKENS, &o)),
-                1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(TOKENS, &p)),
-            ],
-            |text| {
-                ok.fetch_add(u32::from(case(&text, false)?), Ordering::Relaxed);
-                Ok(())
-            },
-        )
-        .unwrap();
-    let first = (cases, ok.swap(0, Ordering::Relaxed));
-    let mut runner = fuzz::runner(cases);
-    runner
-        .run(
-            &(
-                any::<usize>(),
-                prop::collection::vec((0u8..10, any::<usize>(), 0usize..40, any::<usize>()), 0..4),
-            )
-                .prop_map(|(at, o)| with_secret(at, &o)),
-            |text| {
-                ok.fetch_add(u32::from(case(&text, true)?), Ordering::Relaxed);
-                Ok(())
-            },
-        )
-        .unwrap();
-    [first, (cases, ok.load(Ordering::Relaxed))]
+    let plain = fuzz::count_accepted(cases, fuzz::texts(SEED, tokens(), 10), |text| {
+        case(text, false)
+    });
+    let secret = fuzz::count_accepted(
+        cases,
+        (any::<usize>(), prop::collection::vec(ops_any(), 0..4))
+            .prop_map(|(at, o)| with_secret(at, &o)),
+        |text| case(text, true),
+    );
+    [(cases, plain), (cases, secret)]
+}
+
+/// One mutation of any kind.
+fn ops_any() -> impl Strategy<Value = Op> {
+    (0u8..10, any::<usize>(), 0usize..40, any::<usize>())
 }
 
 #[test]

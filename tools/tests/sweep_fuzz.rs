@@ -13,10 +13,9 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
-use fmi2_testkit::fuzz::{self, mutate, ops, soup};
+use fmi2_testkit::fuzz;
 use prc_fmu::sweep::spec;
 use proptest::prelude::*;
 
@@ -71,75 +70,48 @@ series = "ArmPlant.noise_seed"
 metric = "rms_last"
 "#;
 
-const TOKENS: &[&str] = &[
-    "[",
-    "]",
-    "{",
-    "}",
-    "\"",
-    "'",
-    "=",
-    ",",
-    "\n",
-    ".",
-    "#",
-    " ",
-    "0",
-    "-1",
-    "1e308",
-    "1e-320",
-    "nan",
-    "inf",
-    "-inf",
-    "9223372036854775807",
-    "10000001",
-    "\"\"\"",
-    "\\u0000",
-    "\\",
-    "[set]",
-    "[axes]",
-    "[monte_carlo]",
-    "[divergence]",
-    "[plot]",
-    "[[axes]]",
-    "system",
-    "stop",
-    "timeout_s",
-    "runs",
-    "seed",
-    "from",
-    "to",
-    "num",
-    "step",
-    "log",
-    "true",
-    "uniform",
-    "normal",
-    "log_uniform",
-    "growth",
-    "floor",
-    "metric",
-    "series",
-    "\"max_last\"",
-    "\"ArmPlant.gain1\"",
-    "\"PrcController.Np\"",
-    "\"PrcController.start_at_rest\"",
-    "\"PrcController.model_file\"",
-    "\"PrcController.n_states\"",
-    "\"ArmPlant.y1\"",
-    "\"Nobody.x\"",
-    "\"nodot\"",
-    "\"base.toml\"",
-    "\"ArmPlant.fmu\"",
-    "\"/\"",
-    "1979-05-27T07:32:00Z",
-    "\t",
-    "é",
-    "\u{0}",
-    "\r\n",
-    "_",
-    "+",
-];
+/// The format's keys and values after TOML's own tokens.
+fn tokens() -> Vec<&'static str> {
+    fuzz::toml_tokens(&[
+        "9223372036854775807",
+        "10000001",
+        "[set]",
+        "[axes]",
+        "[monte_carlo]",
+        "[divergence]",
+        "[plot]",
+        "[[axes]]",
+        "system",
+        "stop",
+        "timeout_s",
+        "runs",
+        "seed",
+        "from",
+        "to",
+        "num",
+        "step",
+        "log",
+        "uniform",
+        "normal",
+        "log_uniform",
+        "growth",
+        "floor",
+        "metric",
+        "series",
+        "\"max_last\"",
+        "\"ArmPlant.gain1\"",
+        "\"PrcController.Np\"",
+        "\"PrcController.start_at_rest\"",
+        "\"PrcController.model_file\"",
+        "\"PrcController.n_states\"",
+        "\"ArmPlant.y1\"",
+        "\"Nobody.x\"",
+        "\"nodot\"",
+        "\"base.toml\"",
+        "\"ArmPlant.fmu\"",
+        "\"/\"",
+    ])
+}
 
 /// The folder of the sweep file: the base system and its stub FMUs.
 fn dir() -> &'static Path {
@@ -207,21 +179,10 @@ fn case(text: &str) -> Result<bool, TestCaseError> {
 
 /// Run `cases`; (cases, accepted).
 fn fuzz(cases: u32) -> (u32, u32) {
-    let ok = AtomicU32::new(0);
-    let mut runner = fuzz::runner(cases);
-    runner
-        .run(
-            &prop_oneof![
-                3 => ops(10).prop_map(|o| mutate(SEED, TOKENS, &o)),
-                1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(TOKENS, &p)),
-            ],
-            |text| {
-                ok.fetch_add(u32::from(case(&text)?), Ordering::Relaxed);
-                Ok(())
-            },
-        )
-        .unwrap();
-    (cases, ok.load(Ordering::Relaxed))
+    (
+        cases,
+        fuzz::count_accepted(cases, fuzz::texts(SEED, tokens(), 10), |t| case(t)),
+    )
 }
 
 #[test]

@@ -105,6 +105,26 @@ class Slave:
         self.fmu.freeInstance()
 
 
+def refused_at_initialization(unpacked, params):
+    """Instantiate, set `params`, initialize: fmi2ExitInitializationMode must fail.
+    Returns the logged error messages and the whole log as text."""
+    from fmpy.fmi1 import FMICallException
+    rec = LogRecorder()
+    s = Slave(unpacked, "bad", logger=rec.callbacks)
+    s.set(**params)
+    s.fmu.setupExperiment(startTime=0.0)
+    s.fmu.enterInitializationMode()
+    try:
+        s.fmu.exitInitializationMode()
+    except FMICallException:
+        pass
+    else:
+        raise AssertionError(f"initialization with {params} succeeded")
+    finally:
+        s.fmu.freeInstance()
+    return [m for status, _, m in rec.messages if status == 3], rec.text()
+
+
 def run_plant(slave, inputs, h, n, outputs=("y1", "y2")):
     """Step `slave` n times with step h; `inputs(t)` returns a dict of input values held
     over [t, t+h]. Returns times and an (n+1) x len(outputs) array of outputs."""

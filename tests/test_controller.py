@@ -1,7 +1,4 @@
 """PrcController.fmu with ArmPlant.fmu in a hand-written fmpy co-simulation master."""
-import io
-import subprocess
-
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
@@ -9,7 +6,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import ROOT
 from fmpy_master import arm_loop
-from fmu_helpers import LogRecorder, Slave
+from fmu_helpers import LogRecorder, Slave, refused_at_initialization
 
 N = 400  # samples per period
 
@@ -45,20 +42,25 @@ def test_table1_loop_is_bounded_periodic_and_tracks(table1):
     assert abs(rms_last_period(table1, 2) - 0.29) < 0.01
 
 
-def rust_closed_loop(*args):
-    exe = ROOT / "target" / "release" / "examples" / "closed_loop"
-    if not exe.exists():
-        pytest.fail(f"{exe} missing: `cargo build --release -p prc --examples` (tests/run.sh builds it)")
-    out = subprocess.run([str(exe), *args], check=True, capture_output=True, text=True).stdout
-    return np.genfromtxt(io.StringIO(out), delimiter=",", names=True)
-
-
-def test_fmi_loop_reproduces_the_rust_closed_loop(table1):
-    ref = rust_closed_loop("periods=5")
-    for fmu_name, col in [("ArmPlant.y1", "y1"), ("ArmPlant.y2", "y2"), ("PrcController.u1", "u1"),
-                          ("PrcController.u2", "u2"), ("PrcController.r1", "r1"), ("PrcController.r2", "r2")]:
-        # Same math, same order of operations: only the CSV round trip (exact) separates them.
-        np.testing.assert_allclose(table1[fmu_name], ref[col], rtol=0, atol=1e-9, err_msg=fmu_name)
+def test_the_loop_removes_the_error_at_the_embedded_harmonics_only(controller_fmu, table1):
+    """The internal model principle (paper eq. 4): D(z^-1) = (1 - z^-1) prod_k (1 - 2cos(2 pi k/N)
+    z^-1 + z^-2) holds DC and the harmonics k = 1..K of the period, so in the periodic steady
+    state of the stable, unconstrained loop the sampled error e = y - r has no component at
+    those frequencies, whatever the gains are. An analytic property of the design, checked on
+    the DFT of the last period, independent of how the controller computes its moves."""
+    k_max = int(controller_fmu.var["harmonics"].start)  # K = 2, Table 1
+    for j in (1, 2):
+        r = table1[f"PrcController.r{j}"][-N:]
+        e = table1[f"ArmPlant.y{j}"][-N:] - r
+        big_e, big_r = np.abs(np.fft.rfft(e)), np.abs(np.fft.rfft(r))
+        for k in range(k_max + 1):
+            # the reference has the harmonic (DC: the mean posture), the error not
+            assert big_r[k] > 10.0, (j, k, big_r[k])
+            assert big_e[k] < 1e-8 * big_r[k], (j, k, big_e[k], big_r[k])
+        # Harmonics above K are only attenuated (the notches are exact zeros, the rest of
+        # |S| is not): there the error is more than 1e-5 of the reference, 3 decades above.
+        for k in range(k_max + 1, k_max + 4):
+            assert big_e[k] > 1e-5 * big_r[k], (j, k, big_e[k], big_r[k])
 
 
 def test_modal_k10_is_stable_and_beats_k2_after_20_periods(plant_fmu, controller_fmu):
@@ -103,17 +105,9 @@ def test_amplitude_limits_hold_and_loop_stays_bounded(plant_fmu, controller_fmu,
     ({"model_file": "missing.toml"}, "missing.toml"),
 ])
 def test_bad_parameters_are_rejected_at_initialization(controller_fmu, params, needle):
-    rec = LogRecorder()
-    s = Slave(controller_fmu, "bad", logger=rec.callbacks)
-    s.set(**params)
-    s.fmu.setupExperiment(startTime=0.0)
-    s.fmu.enterInitializationMode()
-    with pytest.raises(FMICallException):
-        s.fmu.exitInitializationMode()
-    errors = [m for status, cat, m in rec.messages if status == 3]
-    assert errors and needle in errors[-1], rec.text()
+    errors, log = refused_at_initialization(controller_fmu, params)
+    assert errors and needle in errors[-1], log
     assert "fmi2ExitInitializationMode" in errors[-1]
-    s.fmu.freeInstance()
 
 
 def test_step_size_must_be_a_multiple_of_ts(plant_fmu, controller_fmu):

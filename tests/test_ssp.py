@@ -24,6 +24,8 @@ from fmpy.ssp.ssd import read_ssd, read_ssv
 from conftest import FMU_DIR, ROOT
 from test_cosim import read_csv, run_cosim
 
+DATA = ROOT / "tests" / "data"
+
 SSP = FMU_DIR / "ArmPrc.ssp"
 STEP = 0.05
 
@@ -185,86 +187,11 @@ def test_fmpy_ssp_master_started_at_zero_is_cosim_replayed_one_point_later(fmpy_
 
 # --- an SSP as other tools write it ------------------------------------------------------
 
-FOREIGN_SSD = """<?xml version="1.0" encoding="UTF-8"?>
-<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
-    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
-    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
-    xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping"
-    name="exported" version="1.0" generationTool="a modelling tool">
-  <ssd:System name="model">
-    <ssd:ParameterBindings>
-      <ssd:ParameterBinding source="resources/tuning.ssv">
-        <ssd:ParameterMapping source="resources/tuning.ssm"/>
-      </ssd:ParameterBinding>
-    </ssd:ParameterBindings>
-    <ssd:Elements>
-      <ssd:System name="arm_loop">
-        <ssd:Connectors>
-          <ssd:Connector name="angle1" kind="output"><ssc:Real/></ssd:Connector>
-        </ssd:Connectors>
-        <ssd:Elements>
-          <ssd:Component name="ArmPlant" type="application/x-fmu-sharedlibrary" source="resources/0001_ArmPlant.fmu">
-            <ssd:Connectors>
-              <ssd:Connector name="u1" kind="input"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="u2" kind="input"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="y1" kind="output"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="y2" kind="output"><ssc:Real/></ssd:Connector>
-            </ssd:Connectors>
-            <ssd:ElementGeometry x1="0" y1="0" x2="10" y2="10"/>
-          </ssd:Component>
-          <ssd:Component name="PrcController" type="application/x-fmu-sharedlibrary" source="resources/0002_PrcController.fmu">
-            <ssd:Connectors>
-              <ssd:Connector name="y1" kind="input"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="y2" kind="input"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="u1" kind="output"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="u2" kind="output"><ssc:Real/></ssd:Connector>
-            </ssd:Connectors>
-          </ssd:Component>
-        </ssd:Elements>
-        <ssd:Connections>
-          <ssd:Connection startElement="ArmPlant" startConnector="y1" endConnector="angle1"/>
-          <ssd:Connection startElement="ArmPlant" startConnector="y2" endElement="PrcController" endConnector="y2" suppressUnitConversion="true"/>
-          <ssd:Connection startElement="PrcController" startConnector="u1" endElement="ArmPlant" endConnector="u1" suppressUnitConversion="false"/>
-          <ssd:Connection startElement="PrcController" startConnector="u2" endElement="ArmPlant" endConnector="u2"/>
-        </ssd:Connections>
-      </ssd:System>
-      <ssd:System name="sensor">
-        <ssd:Connectors>
-          <ssd:Connector name="in" kind="input"><ssc:Real/></ssd:Connector>
-          <ssd:Connector name="out" kind="output"><ssc:Real/></ssd:Connector>
-        </ssd:Connectors>
-        <ssd:Connections>
-          <ssd:Connection startConnector="in" endConnector="out"/>
-        </ssd:Connections>
-      </ssd:System>
-    </ssd:Elements>
-    <ssd:Connections>
-      <ssd:Connection startElement="arm_loop" startConnector="angle1" endElement="sensor" endConnector="in" suppressUnitConversion="true"/>
-      <ssd:Connection startElement="sensor" startConnector="out" endElement="arm_loop" endConnector="angle1_in"/>
-    </ssd:Connections>
-  </ssd:System>
-  <ssd:DefaultExperiment startTime="0" stopTime="20"/>
-</ssd:SystemStructureDescription>
-"""
-
-TUNING_SSV = """<?xml version="1.0" encoding="UTF-8"?>
-<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="tuning">
-  <ssv:Parameters>
-    <ssv:Parameter name="observer_gain_exponent"><ssv:Real value="5"/></ssv:Parameter>
-    <ssv:Parameter name="arm_loop.PrcController.Nc"><ssv:Integer value="6"/></ssv:Parameter>
-  </ssv:Parameters>
-</ssv:ParameterSet>
-"""
-
-# rob = 2e4 * x + 0 with x = 5: 1e5.
-TUNING_SSM = """<?xml version="1.0" encoding="UTF-8"?>
-<ssm:ParameterMapping xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
-    xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping" version="1.0">
-  <ssm:MappingEntry source="observer_gain_exponent" target="arm_loop.PrcController.rob">
-    <ssc:LinearTransformation factor="20000" offset="0"/>
-  </ssm:MappingEntry>
-</ssm:ParameterMapping>
-"""
+# An SSD as a modelling tool exports it, its parameter set and a mapping
+# (rob = 2e4 * x + 0 with x = 5: 1e5).
+FOREIGN_SSD = (DATA / "foreign.ssd").read_text()
+TUNING_SSV = (DATA / "tuning.ssv").read_text()
+TUNING_SSM = (DATA / "tuning.ssm").read_text()
 
 
 def foreign_ssp(path, ssd):

@@ -13,7 +13,7 @@ from fmpy.fmi1 import FMICallException
 
 from conftest import ROOT
 from fmpy_master import arm_loop
-from fmu_helpers import LogRecorder, Slave
+from fmu_helpers import LogRecorder, Slave, refused_at_initialization
 
 N = 400  # samples per period
 COSIM = ROOT / "target" / "release" / "prc-fmu"
@@ -90,16 +90,8 @@ def test_laguerre_a0_equals_the_pulse_basis_through_the_fmu(plant_fmu, controlle
     ({"laguerre_n": 2, "laguerre_a": -0.1}, "laguerre_a"),
 ])
 def test_bad_laguerre_parameters_are_rejected_at_initialization(controller_fmu, params, needle):
-    rec = LogRecorder()
-    s = Slave(controller_fmu, "bad", logger=rec.callbacks)
-    s.set(**params)
-    s.fmu.setupExperiment(startTime=0.0)
-    s.fmu.enterInitializationMode()
-    with pytest.raises(FMICallException):
-        s.fmu.exitInitializationMode()
-    errors = [m for status, cat, m in rec.messages if status == 3]
-    assert errors and needle in errors[-1], rec.text()
-    s.fmu.freeInstance()
+    errors, log = refused_at_initialization(controller_fmu, params)
+    assert errors and needle in errors[-1], log
 
 
 def test_negative_laguerre_n_is_refused_when_set(controller_fmu):

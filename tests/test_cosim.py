@@ -1,5 +1,6 @@
 """The Rust co-simulation master (target/release/cosim) against fmpy.
 
+- `prc-fmu` (the demo): its table against the CSV, its PNG read back pixel by pixel (png_curves.py);
 - the plant alone driven by a CSV signal, against fmpy.simulate_fmu on the same input;
 - ArmPlant + FaultInjector in a loop, against the fmpy reference master (fmpy_master.py);
 - the default arm + controller system, against fmpy_master.arm_loop (needs PrcController.fmu);
@@ -14,6 +15,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 
 from conftest import FMU_DIR, ROOT
 from fmpy_master import DEMO_RECORD, LOOP, Component, arm_loop, cosimulate
+from png_curves import check_run_plot
 
 COSIM = ROOT / "target" / "release" / "cosim"
 TOOLS = ROOT / "target" / "release" / "prc-fmu"
@@ -168,7 +170,6 @@ def test_cargo_run_demo_writes_results_and_prints_the_table():
         (ROOT / "results" / f).unlink(missing_ok=True)
     p = run_cosim(cwd=ROOT, check=0, exe=TOOLS)
     assert (ROOT / "results" / "demo.csv").stat().st_size > 0
-    assert (ROOT / "results" / "demo.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "last period (40 s – 60 s)" in p.stdout, p.stdout
     rows = {line.split()[1]: line.split() for line in p.stdout.splitlines() if line.startswith("joint ")}
     assert set(rows) == {"1", "2"}, p.stdout
@@ -180,6 +181,12 @@ def test_cargo_run_demo_writes_results_and_prints_the_table():
     for j in (1, 2):
         e = demo[f"ArmPlant.y{j}"][-400:] - demo[f"PrcController.r{j}"][-400:]
         assert float(rows[str(j)][2]) == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-3, abs=1e-4)
+    # The PNG shows the last period (t = 40 s ... 60 s) of the CSV: each curve's pixels are
+    # where an affine map of the recorded samples puts them (png_curves reads them back).
+    worst = check_run_plot(ROOT / "results" / "demo.png", demo,
+                           [(f"ArmPlant.y{j}", f"PrcController.r{j}", f"PrcController.u{j}") for j in (1, 2)],
+                           t_from=40.0)
+    assert len(worst) == 6 and max(worst.values()) <= 1.0, worst
 
 
 # --- errors ---------------------------------------------------------------------------

@@ -6,10 +6,12 @@
 //!   strictly, to drive the binary exactly as a host would (the host layer's raw table);
 //! * [`slave`]: a minimal handle over a library or an FMU crate's linked rlib, for
 //!   benchmarks and allocation counts; [`alloc`]: a counting global allocator;
-//! * [`fuzz`]: the text mutator and fixed-seed runner of the readers' fuzz tests.
+//! * [`fuzz`]: the text mutator and fixed-seed runner of the readers' fuzz tests;
+//! * [`plot`]: curves read back out of a PNG plot, to check a figure against its data.
 
 pub mod alloc;
 pub mod fuzz;
+pub mod plot;
 pub mod slave;
 
 pub use fmi2_host::ffi::*;

@@ -11,28 +11,16 @@
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
-use std::sync::{Mutex, OnceLock};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use prc_fmu::package;
 
+mod common;
+use common::fmu_dir;
+
 const SIGSEGV: i32 = 11;
 const SIGABRT: i32 = 6;
-
-fn fmu_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let root = package::workspace_root();
-        let dir = package::target_dir(&root).join("cosim-test-fmus");
-        let plant = package::FMUS
-            .iter()
-            .copied()
-            .filter(|f| f.model_identifier == "ArmPlant");
-        let list: Vec<_> = plant.chain(package::FIXTURES.iter().copied()).collect();
-        package::package(&list, &root, &dir).expect("packaging the test FMUs");
-        dir
-    })
-}
 
 fn worker() -> PathBuf {
     fmu_dir();

@@ -1,31 +1,16 @@
 //! The master on real FMUs: ArmPlant and the FaultInjector test FMU, packaged into a
 //! temporary directory by the same code as `cosim package` (a nested `cargo build`).
 
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
-use std::time::Instant;
-
 use cosim::master::{self, RunOptions};
 use cosim::model::ModelInfo;
 use cosim::output;
+use cosim::plot::Compression;
 use cosim::recording::{self as rec_mod, Column};
 use cosim::system::{self, Overrides, Source, System};
-use prc_fmu::package;
+use fmi2_testkit::plot::{AffineMap, Curve, check_curves, read_png};
 
-fn fmu_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let root = package::workspace_root();
-        let dir = package::target_dir(&root).join("cosim-test-fmus");
-        let plant = package::FMUS
-            .iter()
-            .copied()
-            .filter(|f| f.model_identifier == "ArmPlant");
-        let list: Vec<_> = plant.chain(package::FIXTURES.iter().copied()).collect();
-        package::package(&list, &root, &dir).expect("packaging the test FMUs");
-        dir
-    })
-}
+mod common;
+use common::fmu_dir;
 
 fn load(toml: &str, ov: &Overrides) -> System {
     let src = Source {
@@ -39,10 +24,25 @@ fn load(toml: &str, ov: &Overrides) -> System {
     }
 }
 
-fn with_signal(csv: &str) -> tempfile::TempDir {
+/// ArmPlant (at `plant_params`) driven by the signal table `csv` (component "drive", in
+/// a temporary folder) for `stop` seconds; `rest` adds the connections, the record list
+/// or a `[report]`.
+fn plant_with_signal(
+    csv: &str,
+    stop: f64,
+    plant_params: &str,
+    rest: &str,
+) -> (tempfile::TempDir, System) {
     let d = tempfile::tempdir().unwrap();
     std::fs::write(d.path().join("drive.csv"), csv).unwrap();
-    d
+    let toml = format!(
+        "stop = {stop:?}\nstep = 0.05\n{rest}\n\
+         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\nparameters = {{ {plant_params} }}\n\
+         [[signals]]\nname = \"drive\"\nfile = \"{}\"\n",
+        d.path().join("drive.csv").display()
+    );
+    let sys = load(&toml, &Overrides::default());
+    (d, sys)
 }
 
 fn real<'a>(rec: &'a rec_mod::Recording, name: &str) -> &'a [f64] {
@@ -52,15 +52,13 @@ fn real<'a>(rec: &'a rec_mod::Recording, name: &str) -> &'a [f64] {
 #[test]
 fn plant_driven_by_a_csv_signal() {
     cosim::logging::init(0);
-    let d = with_signal("time,u1,d2\n0,0.1,0\n5,0.1,0\n5,-0.2,0.05\n");
-    let toml = format!(
-        "stop = 200.0\nstep = 0.05\nconnections = [\"drive.u1 -> ArmPlant.u1\", \"drive.d2 -> ArmPlant.d2\"]\n\
-         record = [\"ArmPlant.y1\", \"ArmPlant.y2\", \"ArmPlant.u1\", \"drive.u1\"]\n\
-         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\nparameters = {{ y1_start = 0.0, y2_start = 0.0 }}\n\
-         [[signals]]\nname = \"drive\"\nfile = \"{}\"\n",
-        d.path().join("drive.csv").display()
+    let (d, sys) = plant_with_signal(
+        "time,u1,d2\n0,0.1,0\n5,0.1,0\n5,-0.2,0.05\n",
+        200.0,
+        "y1_start = 0.0, y2_start = 0.0",
+        "connections = [\"drive.u1 -> ArmPlant.u1\", \"drive.d2 -> ArmPlant.d2\"]\n\
+         record = [\"ArmPlant.y1\", \"ArmPlant.y2\", \"ArmPlant.u1\", \"drive.u1\"]",
     );
-    let sys = load(&toml, &Overrides::default());
     let out = master::run(&sys, &RunOptions::default()).unwrap();
     assert!(out.failure.is_none(), "{:?}", out.failure);
     let rec = &out.recording;
@@ -138,47 +136,56 @@ fn an_initialization_error_names_the_phase() {
 }
 
 #[test]
-fn one_hour_of_the_plant_is_fast() {
+fn one_hour_of_the_plant() {
+    // Speed is measured by the `one_hour` bench; here the hour's result: the step from
+    // u = (0.1, 0) to (-0.2, 0.3) at t = 100 s settles at G(0)·u = u (G(0) = I).
     cosim::logging::init(0);
-    let d = with_signal("time,u1,u2\n0,0.1,0\n100,0.1,0\n100,-0.2,0.3\n");
-    let toml = format!(
-        "stop = 3600.0\nstep = 0.05\nconnections = [\"drive.u1 -> ArmPlant.u1\", \"drive.u2 -> ArmPlant.u2\"]\n\
-         record = [\"ArmPlant.y1\", \"ArmPlant.y2\", \"ArmPlant.u1\", \"ArmPlant.u2\"]\n\
-         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\n\
-         [[signals]]\nname = \"drive\"\nfile = \"{}\"\n",
-        d.path().join("drive.csv").display()
+    let (d, sys) = plant_with_signal(
+        "time,u1,u2\n0,0.1,0\n100,0.1,0\n100,-0.2,0.3\n",
+        3600.0,
+        "",
+        "connections = [\"drive.u1 -> ArmPlant.u1\", \"drive.u2 -> ArmPlant.u2\"]\n\
+         record = [\"ArmPlant.y1\", \"ArmPlant.y2\", \"ArmPlant.u1\", \"ArmPlant.u2\"]",
     );
-    let t0 = Instant::now();
-    let sys = load(&toml, &Overrides::default());
     let out = master::run(&sys, &RunOptions::default()).unwrap();
     output::write_csv(&out.recording, &d.path().join("hour.csv")).unwrap();
-    let total = t0.elapsed();
     assert!(out.failure.is_none());
-    assert_eq!(out.recording.time.len(), 72001);
-    eprintln!(
-        "72 000 plant steps: load {:?}, run {:?}, total with CSV {:?}",
-        out.timings.load, out.timings.run, total
-    );
-    // The target is 0.2 s on an idle machine; this bound only catches gross regressions
-    // on a loaded CI machine.
-    assert!(total.as_secs_f64() < 2.0, "{total:?}");
+    let rec = &out.recording;
+    assert_eq!(rec.time.len(), 72001);
+    let (y1, y2) = (real(rec, "ArmPlant.y1"), real(rec, "ArmPlant.y2"));
+    assert!((y1[72000] + 0.2).abs() < 1e-9, "{}", y1[72000]);
+    assert!((y2[72000] - 0.3).abs() < 1e-9, "{}", y2[72000]);
+    let rows = std::fs::read_to_string(d.path().join("hour.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 72002);
+}
+
+/// RMS and max |e| of `e` by another route than the report's mean of squares: the mean
+/// and the variance by Welford's recurrence (RMS² = variance + mean²), the maximum from
+/// the sorted magnitudes.
+fn rms_and_max_by_welford(e: &[f64]) -> (f64, f64) {
+    let (mut mean, mut m2) = (0.0f64, 0.0f64);
+    for (k, &x) in e.iter().enumerate() {
+        let d = x - mean;
+        mean += d / (k + 1) as f64;
+        m2 += d * (x - mean);
+    }
+    let n = e.len() as f64;
+    let mut mags: Vec<f64> = e.iter().map(|x| x.abs()).collect();
+    mags.sort_by(f64::total_cmp);
+    ((m2 / n + mean * mean).sqrt(), mags[mags.len() - 1])
 }
 
 #[test]
 fn the_error_table_and_the_plot() {
     cosim::logging::init(0);
-    let d = with_signal(
+    let (d, sys) = plant_with_signal(
         "time,u1,u2,r1,r2\n0,0.1,-0.1,0.1,-0.1\n20,0.1,-0.1,0.1,-0.1\n20,-0.2,0.3,-0.2,0.3\n",
+        60.0,
+        "y1_start = 0.0, y2_start = 0.0",
+        "connections = [\"drive.u1 -> ArmPlant.u1\", \"drive.u2 -> ArmPlant.u2\"]\n\
+         [report]\ntracking = [{ output = \"ArmPlant.y1\", reference = \"drive.r1\", label = \"joint 1\" }, { output = \"ArmPlant.y2\", reference = \"drive.r2\", label = \"joint 2\" }]\n\
+         controls = [\"drive.u1\", \"drive.u2\"]\nperiod = \"ArmPlant.dead_time\"",
     );
-    let toml = format!(
-        "stop = 60.0\nstep = 0.05\nconnections = [\"ref.u1 -> ArmPlant.u1\", \"ref.u2 -> ArmPlant.u2\"]\n\
-         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\nparameters = {{ y1_start = 0.0, y2_start = 0.0 }}\n\
-         [[signals]]\nname = \"ref\"\nfile = \"{}\"\n\
-         [report]\ntracking = [{{ output = \"ArmPlant.y1\", reference = \"ref.r1\", label = \"joint 1\" }}, {{ output = \"ArmPlant.y2\", reference = \"ref.r2\", label = \"joint 2\" }}]\n\
-         controls = [\"ref.u1\", \"ref.u2\"]\nperiod = \"ArmPlant.dead_time\"\n",
-        d.path().join("drive.csv").display()
-    );
-    let sys = load(&toml, &Overrides::default());
     let out = master::run(&sys, &RunOptions::default()).unwrap();
     assert!(out.failure.is_none());
     // The period is read from the FMU after initialization: dead_time = 0 is no period.
@@ -189,11 +196,12 @@ fn the_error_table_and_the_plot() {
     assert_eq!(t.unit.as_deref(), Some("deg"));
     for (j, row) in t.rows.iter().enumerate() {
         let y = real(rec, &format!("ArmPlant.y{}", j + 1));
-        let r = real(rec, &format!("ref.r{}", j + 1));
+        let r = real(rec, &format!("drive.r{}", j + 1));
+        // The last period: the 400 points t ∈ (40 s, 60 s].
         let e: Vec<f64> = (801..1201).map(|k| y[k] - r[k]).collect();
-        let rms = (e.iter().map(|x| x * x).sum::<f64>() / 400.0).sqrt();
-        assert_eq!(row.rms, rms);
-        assert_eq!(row.max_abs, e.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+        let (rms, max) = rms_and_max_by_welford(&e);
+        assert!((row.rms - rms).abs() <= 1e-12 * rms, "{} vs {rms}", row.rms);
+        assert_eq!(row.max_abs, max);
     }
     let text = t.render();
     assert!(
@@ -204,7 +212,74 @@ fn the_error_table_and_the_plot() {
         text.lines().nth(1).unwrap().starts_with("joint 1 "),
         "{text}"
     );
+    // The default plot (last period) decodes to the documented layout: 700 px per
+    // column, 300 px per panel row under the title.
     let png = d.path().join("plot.png");
     cosim::plot::write_png(&sys, rec, Some(20.0), false, &png).unwrap();
-    assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
+    let img = read_png(&png).unwrap();
+    assert_eq!((img.width, img.height), (1400, 950));
+    // The whole run without legends: every curve's pixels where the data put them.
+    let mut fig = cosim::plot::run_figure(&sys, rec, Some(20.0), true).unwrap();
+    for p in fig.columns.iter_mut().flatten() {
+        for s in &mut p.series {
+            s.label.clear();
+        }
+    }
+    let all = d.path().join("all.png");
+    fig.write(&all, Compression::Fast).unwrap();
+    let img = read_png(&all).unwrap();
+    let (blue, orange, green, red) = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40));
+    for j in 0..2 {
+        let cols = j * img.width / 2..(j + 1) * img.width / 2;
+        let y = real(rec, &format!("ArmPlant.y{}", j + 1));
+        let r = real(rec, &format!("drive.r{}", j + 1));
+        let u = real(rec, &format!("drive.u{}", j + 1));
+        let e: Vec<f64> = y.iter().zip(r).map(|(a, b)| a - b).collect();
+        let px = img.curve_pixels(&[blue, orange], cols.clone());
+        let both = [y, r].concat();
+        let m = AffineMap::from_extent(&px, &rec.time, &both).unwrap();
+        let curves = [
+            Curve {
+                name: "y",
+                mapped: m.map(&rec.time, y),
+                coverage: 0.99,
+                width: 1.0,
+            },
+            Curve {
+                name: "r",
+                mapped: m.map(&rec.time, r),
+                coverage: 0.5,
+                width: 2.0,
+            },
+        ];
+        check_curves(&px, &curves).unwrap_or_else(|e| panic!("joint {}, y and r: {e}", j + 1));
+        for (name, color, v) in [("e", red, &e[..]), ("u", green, u)] {
+            let px = img.curve_pixels(&[color], cols.clone());
+            let m = AffineMap::from_extent(&px, &rec.time, v).unwrap();
+            let c = [Curve {
+                name,
+                mapped: m.map(&rec.time, v),
+                coverage: 0.99,
+                width: 1.0,
+            }];
+            check_curves(&px, &c).unwrap_or_else(|err| panic!("joint {}, {name}: {err}", j + 1));
+        }
+        // A control drawn 1 s (20 samples, about 10 px) late does not pass.
+        let late: Vec<f64> = std::iter::repeat_n(u[0], 20)
+            .chain(u[..u.len() - 20].iter().copied())
+            .collect();
+        let px = img.curve_pixels(&[green], cols);
+        let m = AffineMap::from_extent(&px, &rec.time, &late).unwrap();
+        let c = [Curve {
+            name: "late u",
+            mapped: m.map(&rec.time, &late),
+            coverage: 0.99,
+            width: 1.0,
+        }];
+        assert!(
+            check_curves(&px, &c).is_err(),
+            "joint {}: a late u passes",
+            j + 1
+        );
+    }
 }

@@ -22,53 +22,11 @@ use proptest::prelude::*;
 const ARM: &str = include_str!("../../modelDescription/ArmPlant.xml");
 const PRC: &str = include_str!("../../modelDescription/PrcController.xml");
 
-const BASE: &str = r#"name = "base"
-stop = 2.0
-step = 0.05
-connections = [
-    "ArmPlant.y1 -> PrcController.y1",
-    "ArmPlant.y2 -> PrcController.y2",
-    "PrcController.u1 -> ArmPlant.u1",
-    "PrcController.u2 -> ArmPlant.u2",
-]
+/// The base system of the sweep: ArmPlant and PrcController in a loop.
+const BASE: &str = include_str!("data/base.toml");
 
-[[components]]
-name = "ArmPlant"
-fmu = "ArmPlant.fmu"
-
-[[components]]
-name = "PrcController"
-fmu = "PrcController.fmu"
-"#;
-
-const SEED: &str = r#"system = "base.toml"
-stop = 2.0
-timeout_s = 30
-
-[set]
-"ArmPlant.noise_std" = 0.1
-
-[axes]
-"PrcController.rob" = [1e3, 1e4, 1e5]
-"ArmPlant.noise_seed" = { from = 1, to = 4 }
-"ArmPlant.gain2" = { from = 0.9, to = 1.1, num = 3 }
-
-[monte_carlo]
-runs = 3
-seed = 7
-"ArmPlant.gain1" = { uniform = [0.9, 1.1] }
-"ArmPlant.dead_time" = { log_uniform = [1e-4, 1e-2] }
-"ArmPlant.y1_start" = { normal = [0.0, 1.0] }
-
-[divergence]
-growth = 2.0
-floor = 1e-6
-
-[plot]
-x = "PrcController.rob"
-series = "ArmPlant.noise_seed"
-metric = "rms_last"
-"#;
+/// A valid sweep file using every section.
+const SEED: &str = include_str!("data/sweep.toml");
 
 /// The format's keys and values after TOML's own tokens.
 fn tokens() -> Vec<&'static str> {

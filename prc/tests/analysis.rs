@@ -11,7 +11,7 @@ use prc::analysis::{
     Bound, C64, ClosedLoop, MarginOptions, Perturbation, growth_rate, loop_spectral_radius,
     margins, sampled_plant,
 };
-use prc::closed_loop::{DiscretePlant, simulate, spectral_radius};
+use prc::closed_loop::{DiscretePlant, spectral_radius};
 use prc::controller::{Controller, ControllerConfig};
 use prc::mpc::InputBasis;
 use prc::plant::{Plant, PlantParams};
@@ -47,22 +47,55 @@ fn harmonic_omegas(k: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The spectral radius of the loop of `c` with the design model under a uniform input
+/// gain `g`, built here by hand and solved by nalgebra's own eigenvalue routine: the
+/// plant (Am, g·Bm, Cm) and the controller in predictor form, x̂⁺ = Ac x̂ + Kob (y − r),
+/// u = −Kz x̂ with Ac = Ao − Bo Kz − Kob Co (r = 0: the loop's free response), so
+/// [x; x̂]⁺ = [[Am, −g Bm Kz], [Kob Cm, Ac]] [x; x̂].
+fn rho_by_hand(c: &Controller, g: f64) -> f64 {
+    let arm = common::arm(0.05);
+    let kz = c.state_feedback();
+    let ac = c.ao() - c.bo() * &kz - c.kob() * c.co();
+    let (n, m) = (arm.am.nrows(), ac.nrows());
+    let mut a = DMatrix::zeros(n + m, n + m);
+    a.view_mut((0, 0), (n, n)).copy_from(&arm.am);
+    a.view_mut((0, n), (n, m)).copy_from(&(-g * &arm.bm * &kz));
+    a.view_mut((n, 0), (m, n)).copy_from(&(c.kob() * &arm.cm));
+    a.view_mut((n, n), (m, m)).copy_from(&ac);
+    a.complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn perturbed_loops_reproduce_the_paper_finding() {
     // Paper sec. 4 / Figure 4: rob = 1e3 loses stability under model error, 1e4 and 1e5
-    // do not. In the ccf16 coordinates this is a uniform input gain of 0.93.
+    // do not. In the ccf16 coordinates this is a uniform input gain of 0.93. Every ρ of
+    // `loop_spectral_radius` (balancing + real Schur on prc's closed-loop matrices) equals
+    // the one of the loop built by hand above.
     let m = model();
-    let rho = |rob: f64, g: f64| {
-        loop_spectral_radius(&design(table1(rob)), &m, &Perturbation::uniform(2, g, 0.0)).unwrap()
-    };
-    let nominal = [rho(1e3, 1.0), rho(1e4, 1.0), rho(1e5, 1.0)];
-    for (r, want) in nominal.iter().zip([0.9326, 0.9326, 0.9406]) {
-        assert!((r - want).abs() < 5e-5, "nominal rho {r} vs {want}");
+    let mut rho = std::collections::HashMap::new();
+    for rob in [1e3, 1e4, 1e5] {
+        let c = design(table1(rob));
+        for g in [1.0, 0.93] {
+            let r = loop_spectral_radius(&c, &m, &Perturbation::uniform(2, g, 0.0)).unwrap();
+            let by_hand = rho_by_hand(&c, g);
+            assert!(
+                (r - by_hand).abs() < 1e-9,
+                "rob {rob}, gain {g}: rho {r} vs {by_hand} by hand"
+            );
+            rho.insert((rob as u64, (g * 100.0) as u64), r);
+        }
     }
-    let r3 = rho(1e3, 0.93);
-    let r4 = rho(1e4, 0.93);
-    let r5 = rho(1e5, 0.93);
+    let (r3, r4, r5) = (rho[&(1000, 93)], rho[&(10_000, 93)], rho[&(100_000, 93)]);
     eprintln!("rho at gain 0.93: rob 1e3 {r3}, 1e4 {r4}, 1e5 {r5}");
+    for rob in [1000, 10_000, 100_000] {
+        assert!(
+            rho[&(rob, 100)] < 1.0,
+            "rob {rob}: the nominal loop is unstable"
+        );
+    }
     assert!(r3 > 1.0, "rob 1e3 at gain 0.93 must be unstable: {r3}");
     assert!(
         r4 < 1.0 && r5 < 1.0,
@@ -157,16 +190,7 @@ fn periodic_error_from_s_equals_the_time_domain_steady_state() {
             .map(|k| common::pick_and_place(k).to_vec())
             .collect();
         let pred = cl.periodic_error_rms(&r).unwrap();
-        let x0 = plant.at_rest_state(&common::pick_and_place(0)).unwrap();
-        let sim = simulate(
-            &mut c,
-            &plant,
-            &x0,
-            &|k, out: &mut [f64]| out.copy_from_slice(&common::pick_and_place(k)),
-            None,
-            periods * N,
-        )
-        .unwrap();
+        let sim = common::run_pick_and_place(&mut c, &plant, periods * N);
         for ch in 0..2 {
             let e = sim.error(ch);
             let tail = &e[e.len() - N..];
@@ -345,16 +369,7 @@ fn laguerre(a: f64, terms: usize, base: ControllerConfig) -> ControllerConfig {
 fn run_loop(cfg: ControllerConfig, periods: usize) -> prc::closed_loop::Simulation {
     let mut c = design(cfg);
     let (plant, _) = closed_loop(&c, 1.0, 0.0);
-    let x0 = plant.at_rest_state(&common::pick_and_place(0)).unwrap();
-    simulate(
-        &mut c,
-        &plant,
-        &x0,
-        &|k, out: &mut [f64]| out.copy_from_slice(&common::pick_and_place(k)),
-        None,
-        periods * N,
-    )
-    .unwrap()
+    common::run_pick_and_place(&mut c, &plant, periods * N)
 }
 
 fn max_diff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {

@@ -376,22 +376,7 @@ fn at_rest_start_is_an_equilibrium() {
             assert_eq!(c.u_prev()[i], c.u_star()[i]);
             assert!((c.mu()[i] + c.u_star()[i]).abs() < 1e-12);
         }
-        let x0 = plant.at_rest_state(&R0).unwrap();
-        let sim = prc::closed_loop::simulate(
-            &mut c,
-            &plant,
-            &x0,
-            &|_, r: &mut [f64]| r.copy_from_slice(&R0),
-            None,
-            200,
-        )
-        .unwrap();
-        for k in 0..200 {
-            for i in 0..2 {
-                assert!((sim.y[k][i] - R0[i]).abs() < 1e-9, "{:?} k={k}", cfg.form);
-                assert!((sim.u[k][i] - R0[i]).abs() < 1e-9);
-            }
-        }
+        common::assert_stays_at_rest(&mut c, &plant, &R0, 200, 1e-9, &format!("{:?}", cfg.form));
     }
     // Without the at-rest start: ẑ(0) = 0, u(−1) = 0, u(0) = 0.
     let c = Controller::design(

@@ -39,19 +39,24 @@ fn step_response(model: &TfModel, alpha: f64, h: f64, steps: usize, level: f64) 
     y
 }
 
+/// Largest |y_sim(t_k) − y(α t_k)| over `steps` steps of 0.05 s of the unit-step response
+/// of `model` scaled by α, against the unscaled analytic response `y`.
+fn scaled_step_error(model: &TfModel, y: &dyn Fn(f64) -> f64, alpha: f64, steps: usize) -> f64 {
+    let h = 0.05;
+    step_response(model, alpha, h, steps, 1.0)
+        .iter()
+        .enumerate()
+        .map(|(k, yk)| (yk - y(alpha * k as f64 * h)).abs())
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn first_order_element_scales_time_by_alpha() {
     // G(s) = 2/(s + 3): y(t) = (2/3)(1 − e^{−3t}); G(s/α) has y_α(t) = y(αt).
     let g = siso(&[2.0], &[1.0, 3.0]);
     let y = |t: f64| 2.0 / 3.0 * (1.0 - (-3.0 * t).exp());
-    let h = 0.05;
     for alpha in [2.0, 0.8, 1.0, 1.15] {
-        let sim = step_response(&g, alpha, h, 100, 1.0);
-        let err = sim
-            .iter()
-            .enumerate()
-            .map(|(k, yk)| (yk - y(alpha * k as f64 * h)).abs())
-            .fold(0.0, f64::max);
+        let err = scaled_step_error(&g, &y, alpha, 100);
         assert!(err <= 1e-13, "alpha = {alpha}: {err:.2e}");
     }
 }
@@ -62,14 +67,8 @@ fn second_order_element_with_a_zero_scales_time_by_alpha() {
     // y(t) = 2/5 − (2/5) e^{−t} cos 2t + (3/10) e^{−t} sin 2t.
     let g = siso(&[1.0, 2.0], &[1.0, 2.0, 5.0]);
     let y = |t: f64| 0.4 - 0.4 * (-t).exp() * (2.0 * t).cos() + 0.3 * (-t).exp() * (2.0 * t).sin();
-    let h = 0.05;
     for alpha in [2.0, 0.8, 1.2] {
-        let sim = step_response(&g, alpha, h, 200, 1.0);
-        let err = sim
-            .iter()
-            .enumerate()
-            .map(|(k, yk)| (yk - y(alpha * k as f64 * h)).abs())
-            .fold(0.0, f64::max);
+        let err = scaled_step_error(&g, &y, alpha, 200);
         assert!(err <= 1e-13, "alpha = {alpha}: {err:.2e}");
         // DC gain G(0) = 2/5 is kept: the scaled response settles there too.
         let settled = step_response(&g, alpha, 1.0, 60, 1.0);

@@ -69,22 +69,7 @@ fn at_rest_start_with_a_design_delay_is_an_equilibrium() {
                 ..base
             };
             let mut c = Controller::design(cfg, &arm.am, &arm.bm, &arm.cm, &R0).unwrap();
-            let x0 = plant.at_rest_state(&R0).unwrap();
-            let sim = simulate(
-                &mut c,
-                &plant,
-                &x0,
-                &|_, r: &mut [f64]| r.copy_from_slice(&R0),
-                None,
-                200,
-            )
-            .unwrap();
-            for k in 0..200 {
-                for i in 0..2 {
-                    assert!((sim.y[k][i] - R0[i]).abs() < 1e-8, "d = {d}, k = {k}");
-                    assert!((sim.u[k][i] - R0[i]).abs() < 1e-8);
-                }
-            }
+            common::assert_stays_at_rest(&mut c, &plant, &R0, 200, 1e-8, &format!("d = {d}"));
         }
     }
 }

@@ -38,6 +38,24 @@ fn run(
     ys
 }
 
+/// Outputs of a plant with dead time `tau` stepped 200 times by 0.05 s with `u_coarse`,
+/// and their largest difference from those of a plant with dead time `tau_fine` stepped
+/// 1000 times by 0.01 s with `u_fine`, at the common times.
+fn coarse_vs_fine(
+    tau: f64,
+    tau_fine: f64,
+    u_coarse: impl Fn(usize) -> Vec<f64>,
+    u_fine: impl Fn(usize) -> Vec<f64>,
+) -> (Vec<Vec<f64>>, f64) {
+    let ss = arm();
+    let mut coarse = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
+    let mut fine = Plant::new(&ss, &params([1.0, 1.0], tau_fine), &[0.0, 0.0]).unwrap();
+    let yc = run(&mut coarse, 0.05, 200, u_coarse, |_| vec![0.0; 2]);
+    let yf = run(&mut fine, 0.01, 1000, u_fine, |_| vec![0.0; 2]);
+    let err = (0..=200).fold(0.0f64, |m, k| m.max(max_diff(&yc[k], &yf[5 * k])));
+    (yc, err)
+}
+
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
@@ -79,7 +97,6 @@ fn rest_holds_for_gain_mismatch_and_disturbance() {
 
 #[test]
 fn step_size_independence() {
-    let ss = arm();
     let v = u_rest();
     // Piecewise constant, switching on the 0.05 grid (every 10th 0.05 sample).
     let u_at = |t: f64| -> Vec<f64> {
@@ -88,23 +105,12 @@ fn step_size_independence() {
         vec![v[0] + 3.0 * level, v[1] - 2.0 * level]
     };
     for tau in [0.0, 0.12] {
-        let mut coarse = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
-        let mut fine = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
-        let yc = run(
-            &mut coarse,
-            0.05,
-            200,
+        let (_, err) = coarse_vs_fine(
+            tau,
+            tau,
             |k| u_at(k as f64 * 0.05),
-            |_| vec![0.0; 2],
-        );
-        let yf = run(
-            &mut fine,
-            0.01,
-            1000,
             |k| u_at(k as f64 * 0.01),
-            |_| vec![0.0; 2],
         );
-        let err = (0..=200).fold(0.0f64, |m, k| m.max(max_diff(&yc[k], &yf[5 * k])));
         eprintln!("tau = {tau}: h 0.05 vs 0.01 max diff {err:.3e}");
         assert!(err <= 1e-9, "{err}");
     }
@@ -112,24 +118,13 @@ fn step_size_independence() {
 
 #[test]
 fn dead_time_shifts_the_response() {
-    let ss = arm();
     let v = u_rest();
     let stepped = vec![v[0] + 0.5, v[1] - 0.3];
     let k_step = 20; // the input steps at t = 1.0 s, a grid point of h = 0.05
     for (tau, shift) in [(0.12, 12usize), (0.03, 3), (0.1, 10), (0.0, 0)] {
-        let mut delayed = Plant::new(&ss, &params([1.0, 1.0], tau), &[0.0, 0.0]).unwrap();
-        let mut direct = Plant::new(&ss, &params([1.0, 1.0], 0.0), &[0.0, 0.0]).unwrap();
         let u1 = |k: usize, at: usize| if k < at { v.clone() } else { stepped.clone() };
-        let yd = run(&mut delayed, 0.05, 200, |k| u1(k, k_step), |_| vec![0.0; 2]);
         // Reference: undelayed, on a 0.01 grid, stepping at 1.0 + τ.
-        let yr = run(
-            &mut direct,
-            0.01,
-            1000,
-            |k| u1(k, 100 + shift),
-            |_| vec![0.0; 2],
-        );
-        let err = (0..=200).fold(0.0f64, |m, k| m.max(max_diff(&yd[k], &yr[5 * k])));
+        let (yd, err) = coarse_vs_fine(tau, 0.0, |k| u1(k, k_step), |k| u1(k, 100 + shift));
         eprintln!("tau = {tau}: delayed vs shifted max diff {err:.3e}");
         assert!(err <= 1e-9, "tau = {tau}: {err}");
         // The response did move (the test is not vacuous).

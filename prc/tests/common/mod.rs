@@ -85,3 +85,51 @@ pub fn random_plant(seed: u64, h: f64) -> TestPlant {
 pub fn pick_and_place(k: u64) -> [f64; 2] {
     prc::trajectory::pick_and_place(k, 0.05, 20.0)
 }
+
+/// The loop `c` + `plant` run for `steps` samples from the plant at rest at `r0` with the
+/// reference held at `r0`; asserts that it stays there: y and u equal r0 to within `tol`
+/// at every sample (`what` names the case).
+pub fn assert_stays_at_rest(
+    c: &mut prc::controller::Controller,
+    plant: &prc::closed_loop::DiscretePlant,
+    r0: &[f64; 2],
+    steps: usize,
+    tol: f64,
+    what: &str,
+) {
+    let x0 = plant.at_rest_state(r0).unwrap();
+    let sim = prc::closed_loop::simulate(
+        c,
+        plant,
+        &x0,
+        &|_, r: &mut [f64]| r.copy_from_slice(r0),
+        None,
+        steps,
+    )
+    .unwrap();
+    for k in 0..steps {
+        for i in 0..2 {
+            assert!((sim.y[k][i] - r0[i]).abs() < tol, "{what}: y at k = {k}");
+            assert!((sim.u[k][i] - r0[i]).abs() < tol, "{what}: u at k = {k}");
+        }
+    }
+}
+
+/// The loop `c` + `plant` on the pick-and-place reference for `steps` samples, from the
+/// plant at rest at r(0).
+pub fn run_pick_and_place(
+    c: &mut prc::controller::Controller,
+    plant: &prc::closed_loop::DiscretePlant,
+    steps: usize,
+) -> prc::closed_loop::Simulation {
+    let x0 = plant.at_rest_state(&pick_and_place(0)).unwrap();
+    prc::closed_loop::simulate(
+        c,
+        plant,
+        &x0,
+        &|k, out: &mut [f64]| out.copy_from_slice(&pick_and_place(k)),
+        None,
+        steps,
+    )
+    .unwrap()
+}

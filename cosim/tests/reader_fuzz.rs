@@ -88,17 +88,10 @@ fn load(text: &str) -> Result<system::System, SystemError> {
 
 /// Whether a rendered problem names where it is.
 fn names_a_place(p: &str) -> bool {
-    if let Some(rest) = p.strip_prefix("  sys.toml:") {
-        let mut it = rest.splitn(3, ':');
-        let line = it.next().is_some_and(|l| l.parse::<usize>().is_ok());
-        let col = it.next().is_some_and(|c| c.parse::<usize>().is_ok());
-        if line && col {
-            return true;
-        }
-        // The file as a whole: the message names the key or the element.
-        return rest.starts_with(' ') && (rest.contains('`') || rest.contains('"'));
+    match p.strip_prefix("  sys.toml:") {
+        Some(rest) => fuzz::names_toml_place(rest),
+        None => p.starts_with("  --"),
     }
-    p.starts_with("  --")
 }
 
 fn signal_error_named(e: &str) -> bool {
@@ -201,18 +194,17 @@ fn assert_refused(text: &str, what: &str) {
 #[test]
 fn deep_nesting_is_an_error_not_a_stack_overflow() {
     let n = 10_000;
-    let arrays = format!("x = {}{}\n", "[".repeat(n), "]".repeat(n));
-    assert_refused(&arrays, "10 000 nested arrays");
-    let tables = format!("x = {}1{}\n", "{ a = ".repeat(n), " }".repeat(n));
-    assert_refused(&tables, "10 000 nested inline tables");
-    let dotted = format!("[[{}]]\n", vec!["a"; n].join("."));
-    assert_refused(&dotted, "a 10 000-deep [[a.a...]] header");
-    let dotted_key = format!("{} = 1\n", vec!["a"; n].join("."));
-    assert_refused(&dotted_key, "a 10 000-part dotted key");
+    let [arrays, tables, dotted] = fuzz::deep_toml(n);
+    assert_refused(&format!("x = {}\n", arrays.1), arrays.0);
+    assert_refused(&format!("x = {}\n", tables.1), tables.0);
+    assert_refused(
+        &format!("[[{}]]\n", dotted.1),
+        "a 10 000-deep [[a.a...]] header",
+    );
+    assert_refused(&format!("{} = 1\n", dotted.1), dotted.0);
     let params = format!(
-        "stop = 1.0\nstep = 0.1\n[[components]]\nname = \"C\"\nfmu = \"Counter.fmu\"\nparameters = {{ label = {}1{} }}\n",
-        "[".repeat(n),
-        "]".repeat(n)
+        "stop = 1.0\nstep = 0.1\n[[components]]\nname = \"C\"\nfmu = \"Counter.fmu\"\nparameters = {{ label = {} }}\n",
+        arrays.1
     );
     assert_refused(&params, "a deep parameter value");
 }

@@ -11,7 +11,7 @@ use cosim::ssp::{self, SspSystem};
 use cosim::system::{Node, Overrides, SystemError, Value};
 
 mod common;
-use common::{CTRL_SET, FOREIGN_SSD, loader};
+use common::{FOREIGN_SSD, loader};
 
 const HEAD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -29,19 +29,7 @@ fn foreign() -> String {
 
 /// A folder with the SSD, the (empty) FMU files and the .ssv files.
 fn folder(ssd: &str, extra: &[(&str, &str)]) -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    let res = dir.path().join("resources");
-    std::fs::create_dir_all(&res).unwrap();
-    for f in [
-        "0001_ArmPlant.fmu",
-        "0002_PrcController.fmu",
-        "ArmPlant.fmu",
-        "PrcController.fmu",
-        "Gain.fmu",
-    ] {
-        std::fs::write(res.join(f), b"").unwrap();
-    }
-    std::fs::write(res.join("ctrl set.ssv"), CTRL_SET).unwrap();
+    let dir = common::stub_package();
     for (name, text) in extra {
         std::fs::write(dir.path().join(name), text).unwrap();
     }

@@ -101,22 +101,7 @@ const TOKENS: &[&str] = &[
 /// `.ssv`; each case writes the files it mutates.
 fn package() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let d = tempfile::tempdir().unwrap();
-        let res = d.path().join("resources");
-        std::fs::create_dir_all(&res).unwrap();
-        for f in [
-            "0001_ArmPlant.fmu",
-            "0002_PrcController.fmu",
-            "ArmPlant.fmu",
-            "PrcController.fmu",
-            "Gain.fmu",
-        ] {
-            std::fs::write(res.join(f), b"").unwrap();
-        }
-        d
-    })
-    .path()
+    DIR.get_or_init(common::stub_package).path()
 }
 
 fn ssd_path() -> PathBuf {

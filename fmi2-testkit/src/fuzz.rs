@@ -82,6 +82,26 @@ pub fn toml_tokens(own: &[&'static str]) -> Vec<&'static str> {
     [TOML_TOKENS, own].concat()
 }
 
+/// Whether a problem of a TOML file, rendered as `file:rest`, names its place: `rest`
+/// starts with `line:column:`, or (a problem of the file as a whole) is ` message` naming
+/// the key in quotes or backquotes.
+pub fn names_toml_place(rest: &str) -> bool {
+    let mut it = rest.splitn(3, ':');
+    let line = it.next().is_some_and(|l| l.parse::<usize>().is_ok());
+    let col = it.next().is_some_and(|c| c.parse::<usize>().is_ok());
+    (line && col) || (rest.starts_with(' ') && (rest.contains('`') || rest.contains('"')))
+}
+
+/// Deep TOML for the readers' recursion limits: `n` nested arrays, `n` nested inline
+/// tables (both values) and an `n`-part dotted key, each with its description.
+pub fn deep_toml(n: usize) -> [(&'static str, String); 3] {
+    [
+        ("nested arrays", toml_nesting(n, 0)),
+        ("nested inline tables", toml_nesting(n, 1)),
+        ("a dotted key of that many parts", vec!["a"; n].join(".")),
+    ]
+}
+
 /// What a mutation works on: a character of a text, or a byte of a file.
 trait Unit: Copy + PartialEq {
     const NEWLINE: Self;

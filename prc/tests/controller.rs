@@ -292,17 +292,7 @@ fn fast_observer_step_equals_dense_formula() {
         ] {
             let mut c = Controller::design(cfg.clone(), &plant.am, &plant.bm, &plant.cm, &[0.0; 2])
                 .unwrap();
-            let mut rng = Rng(17);
-            let mut worst: f64 = 0.0;
-            for _ in 0..60 {
-                let y = [scale * rng.next(), scale * rng.next()];
-                let r = [scale * rng.next(), scale * rng.next()];
-                let dense = c.observer_update_dense(&y, &r);
-                c.step(&y, &r).unwrap();
-                let fast = nalgebra::DVector::from_column_slice(c.z_hat());
-                let rel = (&fast - &dense).amax() / dense.amax();
-                worst = worst.max(rel);
-            }
+            let worst = common::worst_observer_step_error(&mut c, scale);
             assert!(
                 worst < 1e-12,
                 "{:?} K={}: relative {worst:e}",

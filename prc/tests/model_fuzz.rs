@@ -145,31 +145,20 @@ fn hundred_thousand_cases() {
 #[test]
 fn deep_nesting_is_an_error_not_a_stack_overflow() {
     let n = 10_000;
+    let [arrays, tables, dotted] = fuzz::deep_toml(n);
     for (what, text) in [
-        (
-            "10 000 nested arrays",
-            format!("inputs = {}{}\n", "[".repeat(n), "]".repeat(n)),
-        ),
-        (
-            "10 000 nested inline tables",
-            format!("G11 = {}1{}\n", "{ a = ".repeat(n), " }".repeat(n)),
-        ),
-        (
-            "a 10 000-part dotted key",
-            format!("{} = 1\n", vec!["a"; n].join(".")),
-        ),
-        (
-            "a 10 000-deep header",
-            format!("[{}]\n", vec!["G11"; n].join(".")),
-        ),
+        (arrays.0, format!("inputs = {}\n", arrays.1)),
+        (tables.0, format!("G11 = {}\n", tables.1)),
+        (dotted.0, format!("{} = 1\n", dotted.1)),
+        ("a deep header", format!("[{}]\n", vec!["G11"; n].join("."))),
     ] {
         let t0 = Instant::now();
         let e = TfModel::from_toml_str(&text).expect_err(what);
         assert!(
             t0.elapsed() < Duration::from_secs(5),
-            "{what}: {:?}",
+            "10 000 {what}: {:?}",
             t0.elapsed()
         );
-        assert!(names_a_place(&e), "{what}: {e}");
+        assert!(names_a_place(&e), "10 000 {what}: {e}");
     }
 }

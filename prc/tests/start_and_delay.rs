@@ -8,7 +8,6 @@
 
 mod common;
 
-use common::Rng;
 use prc::analysis::{Perturbation, sampled_plant};
 use prc::closed_loop::{DiscretePlant, simulate};
 use prc::controller::{Controller, ControllerConfig, DesignError};
@@ -39,16 +38,7 @@ fn delayed_observer_step_equals_dense_formula() {
                 assert_eq!(c.dims(), (n + 2 * d, 2));
                 assert_eq!(c.z_hat().len(), n + 2 * d + c.internal_model().dim());
                 assert_eq!(c.design_model().0.nrows(), n + 2 * d);
-                let mut rng = Rng(17);
-                let mut worst: f64 = 0.0;
-                for _ in 0..60 {
-                    let y = [scale * rng.next(), scale * rng.next()];
-                    let r = [scale * rng.next(), scale * rng.next()];
-                    let dense = c.observer_update_dense(&y, &r);
-                    c.step(&y, &r).unwrap();
-                    let fast = nalgebra::DVector::from_column_slice(c.z_hat());
-                    worst = worst.max((&fast - &dense).amax() / dense.amax());
-                }
+                let worst = common::worst_observer_step_error(&mut c, scale);
                 assert!(worst < 1e-12, "d = {d}, K = {}: {worst:e}", cfg.harmonics);
             }
         }

@@ -104,17 +104,7 @@ fn names_a_place(p: &str) -> bool {
     else {
         return false;
     };
-    if let Some(rest) = rest.strip_prefix(':') {
-        let mut it = rest.splitn(3, ':');
-        let line = it.next().is_some_and(|l| l.parse::<usize>().is_ok());
-        let col = it.next().is_some_and(|c| c.parse::<usize>().is_ok());
-        if line && col {
-            return true;
-        }
-        // The file as a whole: the message names the key.
-        return rest.starts_with(' ') && (rest.contains('`') || rest.contains('"'));
-    }
-    false
+    rest.strip_prefix(':').is_some_and(fuzz::names_toml_place)
 }
 
 /// One case; `Ok(true)` if it was accepted.
@@ -171,41 +161,22 @@ fn hundred_thousand_cases() {
 
 #[test]
 fn deep_nesting_is_an_error_not_a_stack_overflow() {
-    let n = 10_000;
-    for (what, text) in [
-        (
-            "10 000 nested arrays",
-            format!(
-                "system = \"base.toml\"\n[axes]\n\"ArmPlant.gain1\" = {}{}\n",
-                "[".repeat(n),
-                "]".repeat(n)
-            ),
-        ),
-        (
-            "10 000 nested inline tables",
-            format!(
-                "system = \"base.toml\"\n[axes]\n\"ArmPlant.gain1\" = {}1{}\n",
-                "{ a = ".repeat(n),
-                " }".repeat(n)
-            ),
-        ),
-        (
-            "a 10 000-part dotted key",
-            format!(
-                "system = \"base.toml\"\n[set]\n{} = 1\n",
-                vec!["a"; n].join(".")
-            ),
-        ),
-    ] {
+    for (what, deep) in fuzz::deep_toml(10_000) {
+        // Values go to an axis, the key to [set].
+        let text = if what.starts_with("a dotted key") {
+            format!("system = \"base.toml\"\n[set]\n{deep} = 1\n")
+        } else {
+            format!("system = \"base.toml\"\n[axes]\n\"ArmPlant.gain1\" = {deep}\n")
+        };
         let t0 = Instant::now();
         let e = parse(&text).expect_err(what);
         assert!(
             t0.elapsed() < Duration::from_secs(5),
-            "{what}: {:?}",
+            "10 000 {what}: {:?}",
             t0.elapsed()
         );
         for p in &e.problems {
-            assert!(names_a_place(p), "{what}: {p}");
+            assert!(names_a_place(p), "10 000 {what}: {p}");
         }
     }
 }

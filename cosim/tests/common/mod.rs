@@ -55,3 +55,23 @@ pub fn loader(p: &Path) -> anyhow::Result<ModelInfo> {
     let name = p.file_name().unwrap_or_default().to_string_lossy();
     info(&name).ok_or_else(|| anyhow::anyhow!("not an FMU: {name}"))
 }
+
+/// A package folder for the SSP tests: `resources/` with empty FMU files the [`loader`]
+/// knows by name (as other tools number them, and plain) and `ctrl set.ssv`
+/// ([`CTRL_SET`]); the test writes the SSD.
+pub fn stub_package() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let res = dir.path().join("resources");
+    std::fs::create_dir_all(&res).unwrap();
+    for f in [
+        "0001_ArmPlant.fmu",
+        "0002_PrcController.fmu",
+        "ArmPlant.fmu",
+        "PrcController.fmu",
+        "Gain.fmu",
+    ] {
+        std::fs::write(res.join(f), b"").unwrap();
+    }
+    std::fs::write(res.join("ctrl set.ssv"), CTRL_SET).unwrap();
+    dir
+}

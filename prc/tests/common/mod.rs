@@ -133,3 +133,19 @@ pub fn run_pick_and_place(
     )
     .unwrap()
 }
+
+/// The largest relative difference between the controller's structured observer step
+/// and the dense eq. 19 over 60 steps with random y and r of size `scale`.
+pub fn worst_observer_step_error(c: &mut prc::controller::Controller, scale: f64) -> f64 {
+    let mut rng = Rng(17);
+    let mut worst: f64 = 0.0;
+    for _ in 0..60 {
+        let y = [scale * rng.next(), scale * rng.next()];
+        let r = [scale * rng.next(), scale * rng.next()];
+        let dense = c.observer_update_dense(&y, &r);
+        c.step(&y, &r).unwrap();
+        let fast = nalgebra::DVector::from_column_slice(c.z_hat());
+        worst = worst.max((&fast - &dense).amax() / dense.amax());
+    }
+    worst
+}

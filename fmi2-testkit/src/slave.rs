@@ -237,23 +237,8 @@ impl<'a> Slave<'a> {
 
     /// `fmi2SetupExperiment(start, no stop time)`, enter and exit initialization mode.
     pub fn initialize(&mut self, start: f64) {
-        // SAFETY: `c` is live.
-        unsafe {
-            let s = (self.fns.setup_experiment)(self.c, FMI2_FALSE, 0.0, start, FMI2_FALSE, 0.0);
-            ok("fmi2SetupExperiment", s, self._logger);
-            ok(
-                "fmi2EnterInitializationMode",
-                (self.fns.enter_initialization_mode)(self.c),
-                self._logger,
-            );
-            ok(
-                "fmi2ExitInitializationMode",
-                (self.fns.exit_initialization_mode)(self.c),
-                self._logger,
-            );
-        }
-        self.t0 = start;
-        self.steps = 0;
+        let s = self.try_initialize(start);
+        ok("fmi2ExitInitializationMode", s, self._logger);
     }
 
     /// Like [`Slave::initialize`] but returns the status of `fmi2ExitInitializationMode`

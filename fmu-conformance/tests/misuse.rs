@@ -169,6 +169,47 @@ fn other_of(w: Which) -> Which {
     }
 }
 
+/// The raw `fmi2Get<ty>` (`setter` false) or `fmi2Set<ty>` on `nvr` value references at
+/// `vr`, with a one-element value array, or NULL when `null_values`.
+///
+/// # Safety
+/// `c` is a live instance of `lib`; `vr` is NULL or points to `nvr` (at most 1) value
+/// references.
+unsafe fn raw_get_set(
+    lib: &Fmi2Library,
+    c: fmi2Component,
+    setter: bool,
+    ty: Ty,
+    vr: *const u32,
+    nvr: usize,
+    null_values: bool,
+) -> fmi2Status {
+    let mut r = [0.0f64];
+    let mut i = [0i32];
+    let mut s: [fmi2String; 1] = [c"x".as_ptr()];
+    fn or_null<T>(null: bool, p: *mut T) -> *mut T {
+        if null { ptr::null_mut() } else { p }
+    }
+    let n = null_values;
+    // SAFETY: the caller's contract; the value arrays hold one element or are NULL.
+    unsafe {
+        match (setter, ty) {
+            (false, Ty::Real) => (lib.fmi2GetReal)(c, vr, nvr, or_null(n, r.as_mut_ptr())),
+            (false, Ty::Integer | Ty::Enumeration) => {
+                (lib.fmi2GetInteger)(c, vr, nvr, or_null(n, i.as_mut_ptr()))
+            }
+            (false, Ty::Boolean) => (lib.fmi2GetBoolean)(c, vr, nvr, or_null(n, i.as_mut_ptr())),
+            (false, Ty::String) => (lib.fmi2GetString)(c, vr, nvr, or_null(n, s.as_mut_ptr())),
+            (true, Ty::Real) => (lib.fmi2SetReal)(c, vr, nvr, or_null(n, r.as_mut_ptr())),
+            (true, Ty::Integer | Ty::Enumeration) => {
+                (lib.fmi2SetInteger)(c, vr, nvr, or_null(n, i.as_mut_ptr()))
+            }
+            (true, Ty::Boolean) => (lib.fmi2SetBoolean)(c, vr, nvr, or_null(n, i.as_mut_ptr())),
+            (true, Ty::String) => (lib.fmi2SetString)(c, vr, nvr, or_null(n, s.as_mut_ptr())),
+        }
+    }
+}
+
 /// A parameter value that the setter accepts but initialization refuses.
 fn poison(inst: &Instance<'_>) -> fmi2Status {
     match inst.fmu.which {
@@ -664,24 +705,36 @@ fn cases() -> Vec<Case> {
             ("String", Ty::String),
         ] {
             for setter in [false, true] {
-                for bad in [None, Some(u32::MAX)] {
+                let call = format!("fmi2{}{fname}", if setter { "Set" } else { "Get" });
+                // Setters are tried before initialization (parameters may be set), getters
+                // after a step.
+                let state = if setter {
+                    St::Instantiated
+                } else {
+                    St::StepComplete
+                };
+                // A value reference the FMU must refuse, and what the refusal says.
+                type BadVr = fn(&ModelDescription, Ty, &str) -> (u32, String);
+                let bad_vrs: [(&str, BadVr); 3] = [
+                    ("unknown value reference vr_end", |md, _, _| {
+                        let vr = md.vr_end();
+                        (vr, format!("unknown value reference {vr}"))
+                    }),
+                    ("unknown value reference 4294967295", |_, _, _| {
+                        (u32::MAX, format!("unknown value reference {}", u32::MAX))
+                    }),
+                    ("a value reference of another type", |md, ty, fname| {
+                        let vr = md.variables.iter().find(|v| v.ty != ty).unwrap().vr;
+                        (vr, format!("not {fname}"))
+                    }),
+                ];
+                for (what, bad) in bad_vrs {
                     add(
-                        format!(
-                            "{id}: fmi2{}{fname} with unknown value reference {}",
-                            if setter { "Set" } else { "Get" },
-                            bad.map_or("vr_end".into(), |b| b.to_string())
-                        ),
+                        format!("{id}: {call} with {what}"),
                         Box::new(move |ctx| {
                             let fmu = ctx.fmu(w);
-                            let inst = drive(
-                                fmu,
-                                if setter {
-                                    St::Instantiated
-                                } else {
-                                    St::StepComplete
-                                },
-                            )?;
-                            let vr = bad.unwrap_or(fmu.md.vr_end());
+                            let inst = drive(fmu, state)?;
+                            let (vr, needle) = bad(&fmu.md, ty, fname);
                             let st = match (setter, ty) {
                                 (false, Ty::Real) => inst.get_real(&[vr]).0,
                                 (false, Ty::Integer | Ty::Enumeration) => inst.get_integer(&[vr]).0,
@@ -695,175 +748,58 @@ fn cases() -> Vec<Case> {
                                 (true, Ty::String) => inst.set_string(&[vr], &["x"]),
                             };
                             ensure!(st == ERR, "returned {st:?}");
-                            ensure!(
-                                inst.logged(&format!("unknown value reference {vr}")),
-                                "{}",
-                                inst.dump()
-                            );
+                            ensure!(inst.logged(&needle), "{}", inst.dump());
                             Ok(())
                         }),
                     );
                 }
-                add(
-                    format!(
-                        "{id}: fmi2{}{fname} with a value reference of another type",
-                        if setter { "Set" } else { "Get" }
+                // NULL arrays: (what, NULL vr, nvr, NULL values, state, status, message).
+                for (what, null_vr, nvr, null_values, state, want, needle) in [
+                    (
+                        "NULL vr and nvr = 1",
+                        true,
+                        1,
+                        false,
+                        state,
+                        ERR,
+                        "vr is NULL but nvr = 1",
                     ),
-                    Box::new(move |ctx| {
-                        let fmu = ctx.fmu(w);
-                        let inst = drive(
-                            fmu,
-                            if setter {
-                                St::Instantiated
-                            } else {
-                                St::StepComplete
-                            },
-                        )?;
-                        let vr = fmu.md.variables.iter().find(|v| v.ty != ty).unwrap().vr;
-                        let st = match (setter, ty) {
-                            (false, Ty::Real) => inst.get_real(&[vr]).0,
-                            (false, Ty::Integer | Ty::Enumeration) => inst.get_integer(&[vr]).0,
-                            (false, Ty::Boolean) => inst.get_boolean(&[vr]).0,
-                            (false, Ty::String) => inst.get_string(&[vr]).0,
-                            (true, Ty::Real) => inst.set_real(&[vr], &[0.0]),
-                            (true, Ty::Integer | Ty::Enumeration) => inst.set_integer(&[vr], &[0]),
-                            (true, Ty::Boolean) => inst.set_boolean(&[vr], &[false]),
-                            (true, Ty::String) => inst.set_string(&[vr], &["x"]),
-                        };
-                        ensure!(st == ERR, "returned {st:?}");
-                        ensure!(inst.logged(&format!("not {fname}")), "{}", inst.dump());
-                        Ok(())
-                    }),
-                );
-                // NULL arrays.
-                for (which_null, needle) in [
-                    ("vr", "vr is NULL but nvr = 1"),
-                    ("value", "value is NULL but nvr = 1"),
+                    (
+                        "NULL value and nvr = 1",
+                        false,
+                        1,
+                        true,
+                        state,
+                        ERR,
+                        "value is NULL but nvr = 1",
+                    ),
+                    (
+                        "NULL arrays and nvr = 0 is fmi2OK",
+                        true,
+                        0,
+                        true,
+                        St::StepComplete,
+                        OK,
+                        "",
+                    ),
                 ] {
                     add(
-                        format!(
-                            "{id}: fmi2{}{fname} with NULL {which_null} and nvr = 1",
-                            if setter { "Set" } else { "Get" }
-                        ),
+                        format!("{id}: {call} with {what}"),
                         Box::new(move |ctx| {
                             let fmu = ctx.fmu(w);
-                            let inst = drive(
-                                fmu,
-                                if setter {
-                                    St::Instantiated
-                                } else {
-                                    St::StepComplete
-                                },
-                            )?;
+                            let inst = drive(fmu, state)?;
                             let vr = some_vr(&fmu.md, ty, None);
-                            let vp: *const u32 = if which_null == "vr" { ptr::null() } else { &vr };
-                            let mut r = [0.0f64];
-                            let mut i = [0i32];
-                            let mut s: [fmi2String; 1] = [c"x".as_ptr()];
-                            let nv = which_null == "value";
-                            let lib = &fmu.lib;
-                            // SAFETY: one-element arrays or NULL (the point of the test).
+                            let vp: *const u32 = if null_vr { ptr::null() } else { &vr };
+                            // SAFETY: a one-element array or NULL (the point of the test).
                             let st = unsafe {
-                                match (setter, ty) {
-                                    (false, Ty::Real) => (lib.fmi2GetReal)(
-                                        inst.c,
-                                        vp,
-                                        1,
-                                        if nv { ptr::null_mut() } else { r.as_mut_ptr() },
-                                    ),
-                                    (false, Ty::Integer | Ty::Enumeration) => (lib.fmi2GetInteger)(
-                                        inst.c,
-                                        vp,
-                                        1,
-                                        if nv { ptr::null_mut() } else { i.as_mut_ptr() },
-                                    ),
-                                    (false, Ty::Boolean) => (lib.fmi2GetBoolean)(
-                                        inst.c,
-                                        vp,
-                                        1,
-                                        if nv { ptr::null_mut() } else { i.as_mut_ptr() },
-                                    ),
-                                    (false, Ty::String) => (lib.fmi2GetString)(
-                                        inst.c,
-                                        vp,
-                                        1,
-                                        if nv { ptr::null_mut() } else { s.as_mut_ptr() },
-                                    ),
-                                    (true, Ty::Real) => (lib.fmi2SetReal)(
-                                        inst.c,
-                                        vp,
-                                        1,
-                                        if nv { ptr::null() } else { r.as_ptr() },
-                                    ),
-                                    (true, Ty::Integer | Ty::Enumeration) => (lib.fmi2SetInteger)(
-                                        inst.c,
-                                        vp,
-                                        1,
-                                        if nv { ptr::null() } else { i.as_ptr() },
-                                    ),
-                                    (true, Ty::Boolean) => (lib.fmi2SetBoolean)(
-                                        inst.c,
-                                        vp,
-                                        1,
-                                        if nv { ptr::null() } else { i.as_ptr() },
-                                    ),
-                                    (true, Ty::String) => (lib.fmi2SetString)(
-                                        inst.c,
-                                        vp,
-                                        1,
-                                        if nv { ptr::null() } else { s.as_ptr() },
-                                    ),
-                                }
+                                raw_get_set(&fmu.lib, inst.c, setter, ty, vp, nvr, null_values)
                             };
-                            ensure!(st == ERR, "returned {st:?}");
-                            ensure!(inst.logged(needle), "{}", inst.dump());
+                            ensure!(st == want, "returned {st:?}: {}", inst.dump());
+                            ensure!(needle.is_empty() || inst.logged(needle), "{}", inst.dump());
                             Ok(())
                         }),
                     );
                 }
-                add(
-                    format!(
-                        "{id}: fmi2{}{fname} with NULL arrays and nvr = 0 is fmi2OK",
-                        if setter { "Set" } else { "Get" }
-                    ),
-                    Box::new(move |ctx| {
-                        let fmu = ctx.fmu(w);
-                        let inst = drive(fmu, St::StepComplete)?;
-                        let lib = &fmu.lib;
-                        let c = inst.c;
-                        // SAFETY: nvr = 0, nothing is dereferenced.
-                        let st = unsafe {
-                            match (setter, ty) {
-                                (false, Ty::Real) => {
-                                    (lib.fmi2GetReal)(c, ptr::null(), 0, ptr::null_mut())
-                                }
-                                (false, Ty::Integer | Ty::Enumeration) => {
-                                    (lib.fmi2GetInteger)(c, ptr::null(), 0, ptr::null_mut())
-                                }
-                                (false, Ty::Boolean) => {
-                                    (lib.fmi2GetBoolean)(c, ptr::null(), 0, ptr::null_mut())
-                                }
-                                (false, Ty::String) => {
-                                    (lib.fmi2GetString)(c, ptr::null(), 0, ptr::null_mut())
-                                }
-                                (true, Ty::Real) => {
-                                    (lib.fmi2SetReal)(c, ptr::null(), 0, ptr::null())
-                                }
-                                (true, Ty::Integer | Ty::Enumeration) => {
-                                    (lib.fmi2SetInteger)(c, ptr::null(), 0, ptr::null())
-                                }
-                                (true, Ty::Boolean) => {
-                                    (lib.fmi2SetBoolean)(c, ptr::null(), 0, ptr::null())
-                                }
-                                (true, Ty::String) => {
-                                    (lib.fmi2SetString)(c, ptr::null(), 0, ptr::null())
-                                }
-                            }
-                        };
-                        ensure!(st == OK, "returned {st:?}: {}", inst.dump());
-                        Ok(())
-                    }),
-                );
             }
         }
         add(

@@ -204,7 +204,7 @@ fn apply<T: Unit>(
 
 /// `depth` levels of TOML arrays (even `tok`) or inline tables (odd `tok`).
 fn toml_nesting(depth: usize, tok: usize) -> String {
-    if tok % 2 == 0 {
+    if tok.is_multiple_of(2) {
         format!("{}{}", "[".repeat(depth), "]".repeat(depth))
     } else {
         format!("{}1{}", "{ a = ".repeat(depth), " }".repeat(depth))

@@ -10,14 +10,20 @@
 //!
 //! * a call illegal in the current state is `fmi2Error` and changes nothing;
 //! * a legal call with arguments the FMU must refuse (unknown or mistyped value
-//!   references, outputs, fixed parameters after initialization, non-finite inputs,
+//!   references, variables the FMI 2.0 table (§2.2.7) does not let be set in the state,
+//!   fixed parameters after initialization, non-finite inputs,
 //!   out-of-range or NaN parameters, bad step sizes or communication points, steps past
 //!   the stop time, corrupted serialized states, NULL FMU states) is `fmi2Error` and
 //!   changes nothing;
-//! * anything else is `fmi2OK` — except where the reference model cannot know the
-//!   outcome (initialization or steps after random parameter or huge input values):
-//!   then `fmi2OK` or `fmi2Error`, and the state follows the documented rule (a failed
-//!   initialization, or a step producing a non-finite output, leaves the FMU in Error);
+//! * fmi2ExitInitializationMode, and a getter in initialization mode (which brings the
+//!   calculated values up to date), is `fmi2Error` exactly when the parameters break a
+//!   documented rule (`sequence_rules::init_refusal`: a bad value in its declared range,
+//!   or a combination such as Nc > Np, period/Ts not whole, observer_weighting = 1 with
+//!   the companion form); a failed initialization leaves the FMU in Error. Parameters are
+//!   set to their start values, documented alternatives, values initialization refuses
+//!   and values the setter refuses; inputs to finite values up to 1e6 (or non-finite
+//!   ones, refused), so a step with valid arguments is `fmi2OK`;
+//! * anything else is `fmi2OK`;
 //! * every `fmi2Error` comes with a logged error naming the function; nothing is ever
 //!   `fmi2Fatal`, `fmi2Warning` only from the controller's QP fallback;
 //! * values read back equal the values set (bit for bit), outputs are finite after a
@@ -33,9 +39,12 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use fmu_conformance::*;
+
+mod sequence_rules;
 use proptest::collection::vec;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+use sequence_rules::{init_refusal, parameter_value, settable};
 
 /// Sequences per FMU and run.
 const CASES: u32 = 256;
@@ -49,6 +58,10 @@ const SLOTS: u8 = 4;
 static CALLS: AtomicUsize = AtomicUsize::new(0);
 /// Successful steps, initializations, failed initializations, restores, round trips.
 static STATS: [AtomicUsize; 5] = [const { AtomicUsize::new(0) }; 5];
+
+/// Refused initializations by the parameter the reference model blames.
+static REFUSED_BY: std::sync::Mutex<std::collections::BTreeMap<&'static str, usize>> =
+    std::sync::Mutex::new(std::collections::BTreeMap::new());
 
 fn stat(i: usize) {
     STATS[i].fetch_add(1, Ordering::Relaxed);
@@ -125,9 +138,6 @@ struct Ref {
     stop: Option<f64>,
     /// Values of the settable variables (parameters and inputs), by value reference.
     values: Vec<Option<Val>>,
-    /// A parameter differs from its start value, or an input is huge: initialization
-    /// and steps may fail for reasons the reference model does not compute.
-    suspect: bool,
 }
 
 impl Ref {
@@ -144,8 +154,29 @@ impl Ref {
             start: 0.0,
             stop: None,
             values,
-            suspect: false,
         }
+    }
+
+    /// The current value of the numeric or Boolean variable `name` (Booleans as 0/1).
+    fn number(&self, md: &ModelDescription, name: &str) -> f64 {
+        match &self.values[md.vr(name) as usize] {
+            Some(Val::R(b)) => f64::from_bits(*b),
+            Some(Val::I(i)) => f64::from(*i),
+            Some(Val::B(b)) => f64::from(u8::from(*b)),
+            _ => f64::NAN,
+        }
+    }
+
+    /// The parameters fmi2ExitInitializationMode refuses now (empty: none).
+    fn init_refusal(&self, md: &ModelDescription, w: Which) -> Vec<&'static str> {
+        let file = match md.variables.iter().find(|v| v.name == "model_file") {
+            Some(v) => match &self.values[v.vr as usize] {
+                Some(Val::S(s)) => s.as_str(),
+                _ => "",
+            },
+            None => "arm.toml",
+        };
+        init_refusal(w, &|name| self.number(md, name), file)
     }
 }
 
@@ -159,9 +190,15 @@ fn start_val(v: &Var) -> Val {
     }
 }
 
+/// A Real value for `v`: parameters from `parameter_value`; inputs finite up to 1e6 in
+/// magnitude (so steps stay finite) or non-finite (refused); anything for the rest (the
+/// setter refuses those whatever the value).
 fn real_pool(pick: u8, v: Option<&Var>) -> f64 {
+    if let Some(v) = v.filter(|v| v.causality == "parameter") {
+        return parameter_value(pick, v);
+    }
     let start = v.and_then(|v| v.start_f64()).unwrap_or(0.0);
-    match pick % 20 {
+    match pick % 16 {
         0..=4 => start,
         5 => start * 1.01,
         6 => 0.0,
@@ -169,30 +206,24 @@ fn real_pool(pick: u8, v: Option<&Var>) -> f64 {
         8 => -1.0,
         9 => 0.1 * f64::from(pick),
         10 => -40.0 + f64::from(pick) / 16.0,
-        11 => 95.0,
-        12 => 1e6,
-        13 => 1e300,
-        14 => -1e300,
-        15 => f64::MAX,
-        16 => f64::NAN,
-        17 => f64::INFINITY,
-        18 => f64::NEG_INFINITY,
+        11 => 1e6,
+        12 => -1e6,
+        13 => f64::NAN,
+        14 => [f64::INFINITY, f64::NEG_INFINITY][usize::from(pick / 16) % 2],
         _ => 1e-300,
     }
 }
 
+/// An Integer value for `v`: parameters from `parameter_value`, anything for the rest.
 fn int_pool(pick: u8, v: Option<&Var>) -> i32 {
+    if let Some(v) = v.filter(|v| v.causality == "parameter") {
+        return parameter_value(pick, v) as i32;
+    }
     let start = v.and_then(|v| v.start_f64()).unwrap_or(0.0) as i32;
-    let max = v.and_then(|v| v.max).map_or(i32::MAX, |m| m as i32);
-    match pick % 12 {
-        0..=3 => start,
-        4 => start.saturating_add(1),
-        5 => start.saturating_sub(1),
-        6 => 0,
-        7 => 1,
-        8 => -1,
-        9 => max.saturating_add(1),
-        10 => i32::MIN,
+    match pick % 6 {
+        0..=2 => start,
+        3 => 1,
+        4 => i32::MIN,
         _ => i32::MAX,
     }
 }
@@ -221,11 +252,12 @@ fn refuse_set(md: &ModelDescription, state: St, vr: u32, ty: Ty, x: &Val) -> Opt
     if v.ty != ty {
         return Some("of type");
     }
-    match (v.causality.as_str(), state) {
-        ("input", _) => {}
-        ("parameter", St::Instantiated | St::InitializationMode) => {}
-        ("parameter", _) => return Some("is fixed"),
-        _ => return Some("cannot be set"),
+    if !settable(v, state) {
+        return Some(if v.causality == "parameter" {
+            "is fixed"
+        } else {
+            "cannot be set"
+        });
     }
     let num = match x {
         Val::R(b) => Some(f64::from_bits(*b)),
@@ -253,13 +285,6 @@ struct Runner<'a> {
     slots: Vec<Option<(fmi2FMUstate, Ref)>>,
     resources: Option<String>,
     trace: Vec<String>,
-}
-
-fn status_ok_or_err(s: fmi2Status) -> Result<(), String> {
-    match s {
-        fmi2Status::fmi2OK | fmi2Status::fmi2Error => Ok(()),
-        s => Err(format!("unexpected status {s:?}")),
-    }
 }
 
 impl<'a> Runner<'a> {
@@ -387,13 +412,16 @@ impl<'a> Runner<'a> {
             Op::Exit => {
                 let s = self.inst.exit();
                 count(1);
-                if !self.legal(F::ExitInitializationMode) {
-                    self.expect("fmi2ExitInitializationMode", s, ERR)?;
-                } else if !self.model.suspect {
-                    self.expect("fmi2ExitInitializationMode", s, OK)?;
-                } else {
-                    status_ok_or_err(s)?;
-                    self.check_log("fmi2ExitInitializationMode", s)?;
+                let legal = self.legal(F::ExitInitializationMode);
+                let refusal = self.model.init_refusal(md, self.fmu.which);
+                let want = if legal && refusal.is_empty() { OK } else { ERR };
+                let recs = self.expect("fmi2ExitInitializationMode", s, want)?;
+                if legal && s == ERR {
+                    names_one_of(&recs, &refusal)?;
+                    let mut by = REFUSED_BY.lock().unwrap_or_else(|e| e.into_inner());
+                    for p in &refusal {
+                        *by.entry(p).or_default() += 1;
+                    }
                 }
                 if self.legal(F::ExitInitializationMode) {
                     self.model.state = if s == OK { StepComplete } else { Error };
@@ -515,9 +543,12 @@ impl<'a> Runner<'a> {
                 });
                 if !legal || (bad_vr && !vrs.is_empty()) {
                     self.expect(&fname, s, ERR)?;
-                } else if self.model.state == InitializationMode && self.model.suspect {
-                    status_ok_or_err(s)?;
-                    self.check_log(&fname, s)?;
+                } else if self.model.state == InitializationMode
+                    && !vrs.is_empty()
+                    && !self.model.init_refusal(md, self.fmu.which).is_empty()
+                {
+                    // Reading calculated values runs the initialization, which fails.
+                    self.expect(&fname, s, ERR)?;
                 } else {
                     self.expect(&fname, s, OK)?;
                 }
@@ -587,11 +618,8 @@ impl<'a> Runner<'a> {
                 };
                 let recs = if !self.legal(F::DoStep) || !valid_args || !model_ok {
                     self.expect("fmi2DoStep", s, ERR)?
-                } else if !self.model.suspect {
-                    self.expect("fmi2DoStep", s, OK)?
                 } else {
-                    status_ok_or_err(s)?;
-                    self.check_log("fmi2DoStep", s)?
+                    self.expect("fmi2DoStep", s, OK)?
                 };
                 if s == OK {
                     self.model.time = t_arg + h_arg;
@@ -784,11 +812,6 @@ impl<'a> Runner<'a> {
         }
         if s == OK {
             for (&vr, x) in vrs.iter().zip(vals) {
-                let v = md.variables.iter().find(|v| v.vr == vr).unwrap();
-                let huge = matches!(x, Val::R(b) if f64::from_bits(*b).abs() > 1e3);
-                if (v.causality == "parameter" && *x != start_val(v)) || huge {
-                    self.model.suspect = true;
-                }
                 self.model.values[vr as usize] = Some(x.clone());
             }
         }
@@ -807,6 +830,19 @@ impl<'a> Runner<'a> {
             }
         }
         Ok(())
+    }
+}
+
+/// An error of a refused initialization names one of the offending parameters (or, for
+/// the model file, says which file).
+fn names_one_of(recs: &[LogRecord], params: &[&str]) -> Result<(), String> {
+    if recs
+        .iter()
+        .any(|r| r.status.0 == 3 && params.iter().any(|p| r.message.contains(p)))
+    {
+        Ok(())
+    } else {
+        Err(format!("the refusal names none of {params:?}: {recs:?}"))
     }
 }
 
@@ -849,6 +885,7 @@ fn fuzz(w: Which) -> Result<(usize, f64), String> {
     for s in &STATS {
         s.store(0, Ordering::Relaxed);
     }
+    REFUSED_BY.lock().unwrap_or_else(|e| e.into_inner()).clear();
     let started = Instant::now();
     runner
         .run(&vec(op(), LEN), |ops| {
@@ -864,6 +901,10 @@ fn fuzz(w: Which) -> Result<(usize, f64), String> {
         st[2],
         st[3],
         st[4]
+    );
+    println!(
+        "    refused initializations by parameter: {:?}",
+        REFUSED_BY.lock().unwrap_or_else(|e| e.into_inner())
     );
     Ok((
         CALLS.load(Ordering::Relaxed) - before,

@@ -24,26 +24,49 @@ fn load(toml: &str, ov: &Overrides) -> System {
     }
 }
 
-/// ArmPlant (at `plant_params`) driven by the signal table `csv` (component "drive", in
-/// a temporary folder) for `stop` seconds; `rest` adds the connections, the record list
-/// or a `[report]`.
+/// ArmPlant driven by the signal table `csv` (component "drive", in a temporary folder)
+/// for `stop` seconds: every column named like an input of the plant (u1, u2, d1, d2)
+/// drives it; `at_zero` starts the plant at rest at y = 0 instead of the pick posture;
+/// `rest` adds the record list or a `[report]`.
 fn plant_with_signal(
     csv: &str,
     stop: f64,
-    plant_params: &str,
+    at_zero: bool,
     rest: &str,
 ) -> (tempfile::TempDir, System) {
     let d = tempfile::tempdir().unwrap();
     std::fs::write(d.path().join("drive.csv"), csv).unwrap();
+    let connections: Vec<String> = csv
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .filter(|c| ["u1", "u2", "d1", "d2"].contains(c))
+        .map(|c| format!("\"drive.{c} -> ArmPlant.{c}\""))
+        .collect();
+    let params = if at_zero {
+        "y1_start = 0.0, y2_start = 0.0"
+    } else {
+        ""
+    };
     let toml = format!(
-        "stop = {stop:?}\nstep = 0.05\n{rest}\n\
-         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\nparameters = {{ {plant_params} }}\n\
+        "stop = {stop:?}\nstep = 0.05\nconnections = [{}]\n{rest}\n\
+         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\nparameters = {{ {params} }}\n\
          [[signals]]\nname = \"drive\"\nfile = \"{}\"\n",
+        connections.join(", "),
         d.path().join("drive.csv").display()
     );
     let sys = load(&toml, &Overrides::default());
     (d, sys)
 }
+
+/// u1 = 0.1 until 5 s, then u1 = -0.2 and d2 = 0.05.
+const STEP_AT_5_S: &str = "time,u1,d2\n0,0.1,0\n5,0.1,0\n5,-0.2,0.05\n";
+/// u = (0.1, 0) until 100 s, then (-0.2, 0.3).
+const STEP_AT_100_S: &str = "time,u1,u2\n0,0.1,0\n100,0.1,0\n100,-0.2,0.3\n";
+/// u = r = (0.1, -0.1) until 20 s, then (-0.2, 0.3).
+const STEP_AT_20_S_WITH_REFERENCE: &str =
+    "time,u1,u2,r1,r2\n0,0.1,-0.1,0.1,-0.1\n20,0.1,-0.1,0.1,-0.1\n20,-0.2,0.3,-0.2,0.3\n";
 
 fn real<'a>(rec: &'a rec_mod::Recording, name: &str) -> &'a [f64] {
     rec.column(name).and_then(Column::as_real).unwrap()
@@ -52,13 +75,8 @@ fn real<'a>(rec: &'a rec_mod::Recording, name: &str) -> &'a [f64] {
 #[test]
 fn plant_driven_by_a_csv_signal() {
     cosim::logging::init(0);
-    let (d, sys) = plant_with_signal(
-        "time,u1,d2\n0,0.1,0\n5,0.1,0\n5,-0.2,0.05\n",
-        200.0,
-        "y1_start = 0.0, y2_start = 0.0",
-        "connections = [\"drive.u1 -> ArmPlant.u1\", \"drive.d2 -> ArmPlant.d2\"]\n\
-         record = [\"ArmPlant.y1\", \"ArmPlant.y2\", \"ArmPlant.u1\", \"drive.u1\"]",
-    );
+    let record = "record = [\"ArmPlant.y1\", \"ArmPlant.y2\", \"ArmPlant.u1\", \"drive.u1\"]";
+    let (d, sys) = plant_with_signal(STEP_AT_5_S, 200.0, true, record);
     let out = master::run(&sys, &RunOptions::default()).unwrap();
     assert!(out.failure.is_none(), "{:?}", out.failure);
     let rec = &out.recording;
@@ -140,13 +158,8 @@ fn one_hour_of_the_plant() {
     // Speed is measured by the `one_hour` bench; here the hour's result: the step from
     // u = (0.1, 0) to (-0.2, 0.3) at t = 100 s settles at G(0)·u = u (G(0) = I).
     cosim::logging::init(0);
-    let (d, sys) = plant_with_signal(
-        "time,u1,u2\n0,0.1,0\n100,0.1,0\n100,-0.2,0.3\n",
-        3600.0,
-        "",
-        "connections = [\"drive.u1 -> ArmPlant.u1\", \"drive.u2 -> ArmPlant.u2\"]\n\
-         record = [\"ArmPlant.y1\", \"ArmPlant.y2\", \"ArmPlant.u1\", \"ArmPlant.u2\"]",
-    );
+    let outputs = "record = [\"ArmPlant.y1\", \"ArmPlant.y2\"]";
+    let (d, sys) = plant_with_signal(STEP_AT_100_S, 3600.0, false, outputs);
     let out = master::run(&sys, &RunOptions::default()).unwrap();
     output::write_csv(&out.recording, &d.path().join("hour.csv")).unwrap();
     assert!(out.failure.is_none());
@@ -179,11 +192,10 @@ fn rms_and_max_by_welford(e: &[f64]) -> (f64, f64) {
 fn the_error_table_and_the_plot() {
     cosim::logging::init(0);
     let (d, sys) = plant_with_signal(
-        "time,u1,u2,r1,r2\n0,0.1,-0.1,0.1,-0.1\n20,0.1,-0.1,0.1,-0.1\n20,-0.2,0.3,-0.2,0.3\n",
+        STEP_AT_20_S_WITH_REFERENCE,
         60.0,
-        "y1_start = 0.0, y2_start = 0.0",
-        "connections = [\"drive.u1 -> ArmPlant.u1\", \"drive.u2 -> ArmPlant.u2\"]\n\
-         [report]\ntracking = [{ output = \"ArmPlant.y1\", reference = \"drive.r1\", label = \"joint 1\" }, { output = \"ArmPlant.y2\", reference = \"drive.r2\", label = \"joint 2\" }]\n\
+        true,
+        "[report]\ntracking = [{ output = \"ArmPlant.y1\", reference = \"drive.r1\", label = \"joint 1\" }, { output = \"ArmPlant.y2\", reference = \"drive.r2\", label = \"joint 2\" }]\n\
          controls = [\"drive.u1\", \"drive.u2\"]\nperiod = \"ArmPlant.dead_time\"",
     );
     let out = master::run(&sys, &RunOptions::default()).unwrap();

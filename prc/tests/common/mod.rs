@@ -108,9 +108,9 @@ pub fn assert_stays_at_rest(
     )
     .unwrap();
     for k in 0..steps {
-        for i in 0..2 {
-            assert!((sim.y[k][i] - r0[i]).abs() < tol, "{what}: y at k = {k}");
-            assert!((sim.u[k][i] - r0[i]).abs() < tol, "{what}: u at k = {k}");
+        for (i, r) in r0.iter().enumerate() {
+            assert!((sim.y[k][i] - r).abs() < tol, "{what}: y at k = {k}");
+            assert!((sim.u[k][i] - r).abs() < tol, "{what}: u at k = {k}");
         }
     }
 }

@@ -2,15 +2,16 @@
 
 A curve's pixels are those whose colour is the series colour over white (anti-aliased
 pixels included, with at least half of its strength; two curves drawn over each other
-are read as one). The map from data to
-pixels is not taken from the plotting code: it is recovered from the pixels themselves
-(the leftmost and rightmost pixels are the first and last sample, the top and bottom ones
-the largest and smallest value) and must then be affine for every sample: each sample has
-a pixel of the curve within `TOL` pixels of where the map puts it, and every pixel of the
-curve lies within `TOL` pixels of the polyline through the mapped samples.
+are read as one). The map from data to pixels is not taken from the plotting code: it is
+recovered from the pixels themselves (the leftmost and rightmost pixels are the first and
+last sample, the top and bottom ones the largest and smallest value) and must then hold
+for every sample: each sample has a pixel of the curve within `TOL` pixels of where the
+map puts it, and every pixel of the curve lies within `TOL` pixels of the polyline
+through the mapped samples. The Rust tests do the same with fmi2_testkit::plot.
 """
 import numpy as np
 from PIL import Image
+from scipy import ndimage
 
 TOL = 2.5
 LEGEND_BORDER = (180, 180, 180)
@@ -46,8 +47,7 @@ def legend_mask(img):
     """True inside the bounding boxes of the legends (their border colour's clusters)."""
     border = np.all(img == np.asarray(LEGEND_BORDER, dtype=float), axis=-1)
     mask = np.zeros(border.shape, dtype=bool)
-    from scipy import ndimage
-    labels, n = ndimage.label(border, structure=np.ones((3, 3)))
+    labels, _ = ndimage.label(border, structure=np.ones((3, 3)))
     for sl in ndimage.find_objects(labels):
         ys, xs = sl
         if ys.stop - ys.start > 8 and xs.stop - xs.start > 20:   # a box, not a stray pixel
@@ -129,8 +129,8 @@ def check_curves(pixels, curves, legend=None):
     return worst, coverage
 
 
-# matplotlib's tab10, the palette the run plot documents: output blue, reference orange
-# (dashed, 2 px), error red, control green.
+# The run plot's colours (cosim's chart palette, matplotlib's tab10, as cosim/src/plot.rs
+# assigns them): output blue, reference orange (dashed, 2 px), error red, control green.
 BLUE, ORANGE, GREEN, RED = (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40)
 
 

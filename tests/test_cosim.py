@@ -183,10 +183,12 @@ def test_cargo_run_demo_writes_results_and_prints_the_table():
         assert float(rows[str(j)][2]) == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-3, abs=1e-4)
     # The PNG shows the last period (t = 40 s ... 60 s) of the CSV: each curve's pixels are
     # where an affine map of the recorded samples puts them (png_curves reads them back).
-    worst = check_run_plot(ROOT / "results" / "demo.png", demo,
-                           [(f"ArmPlant.y{j}", f"PrcController.r{j}", f"PrcController.u{j}") for j in (1, 2)],
-                           t_from=40.0)
+    joints = [(f"ArmPlant.y{j}", f"PrcController.r{j}", f"PrcController.u{j}") for j in (1, 2)]
+    worst = check_run_plot(ROOT / "results" / "demo.png", demo, joints, t_from=40.0)
     assert len(worst) == 6 and max(worst.values()) <= 1.0, worst
+    # The check tells the joints apart: the columns swapped do not pass.
+    with pytest.raises(AssertionError):
+        check_run_plot(ROOT / "results" / "demo.png", demo, joints[::-1], t_from=40.0)
 
 
 # --- errors ---------------------------------------------------------------------------

@@ -677,16 +677,33 @@ pub fn margins(
     base: &Perturbation,
     opts: &MarginOptions,
 ) -> Result<Margins, AnalysisError> {
+    margins_of(
+        &mut |g: f64, tau: f64| {
+            let pert = Perturbation {
+                gain: base.gain.iter().map(|x| x * g).collect(),
+                dead_time: tau,
+            };
+            loop_spectral_radius(ctrl, model, &pert)
+        },
+        base.dead_time,
+        opts,
+    )
+}
+
+/// The scan + bisection of [`margins`] for any loop: `index(g, τ)` is < 1 exactly where
+/// the loop with the uniform gain factor g and the input dead time τ is stable (the
+/// spectral radius, or a sufficient small-gain index); `tau0` is the base dead time.
+pub fn margins_of(
+    index: &mut dyn FnMut(f64, f64) -> Result<f64, AnalysisError>,
+    tau0: f64,
+    opts: &MarginOptions,
+) -> Result<Margins, AnalysisError> {
     let mut evaluations = 0usize;
     let mut rho = |g: f64, tau: f64| -> Result<f64, AnalysisError> {
         evaluations += 1;
-        let pert = Perturbation {
-            gain: base.gain.iter().map(|x| x * g).collect(),
-            dead_time: tau,
-        };
-        loop_spectral_radius(ctrl, model, &pert)
+        index(g, tau)
     };
-    let rho0 = rho(1.0, base.dead_time)?;
+    let rho0 = rho(1.0, tau0)?;
     if rho0 >= 1.0 {
         return Err(AnalysisError::UnstableBase(rho0));
     }
@@ -706,7 +723,6 @@ pub fn margins(
         }
         Ok(0.5 * (s + u))
     };
-    let tau0 = base.dead_time;
     let mut scan_gain = |points: &[f64]| -> Result<Bound, AnalysisError> {
         let mut s = 1.0;
         for &next in points {

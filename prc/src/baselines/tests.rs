@@ -128,34 +128,161 @@ fn inverse_feedforward_tracks_the_periodic_reference_exactly_on_the_model() {
     }
 }
 
+/// The tuning of the study's plug-in RC (module docs of `rc.rs`).
+const RC: RcParams = RcParams {
+    kr: 0.5,
+    pass: 12,
+    stop: 24,
+};
+
+fn rc_on(dm: &DiscreteModel, params: RcParams) -> PlugInRc {
+    let pid = Pid::new(&dm.am, &dm.bm, &dm.cm, GAINS, &reference(), 0).unwrap();
+    PlugInRc::new(pid, params, N, &dm.am, &dm.bm, &dm.cm).unwrap()
+}
+
+/// DFT of one period of each channel at harmonic h (complex, 1/N normalized).
+fn dft(e: &[Vec<f64>], from: usize, h: usize) -> Vec<C64> {
+    e.iter()
+        .map(|ch| {
+            let mut acc = C64::new(0.0, 0.0);
+            for k in 0..N {
+                let w = -2.0 * std::f64::consts::PI * (h * k) as f64 / N as f64;
+                acc += C64::from_polar(ch[from + k] / N as f64, w);
+            }
+            acc
+        })
+        .collect()
+}
+
 #[test]
-#[ignore = "the plug-in RC does not converge yet with these kr / lead (reduction 4.5x, not 1e4): to be tuned"]
 fn repetitive_controller_cancels_the_error_at_the_harmonics() {
-    // Q = 1 (the pure delay-chain internal model): the error at the low harmonics goes
-    // to 0; the PID alone (no feedforward) leaves it finite.
+    // On the model the period map is Q_h (1 − kr) = 0.5 per period at the passed
+    // harmonics: after 40 periods the error there is 0.5^40 ≈ 1e-12 of the PID's.
     let (dm, plant) = arm();
-    let r = reference();
     let refn = |k: u64| pick_and_place(k, 0.05, 20.0).to_vec();
-    let mut pid = Pid::new(&dm.am, &dm.bm, &dm.cm, GAINS, &r, 0).unwrap();
+    let mut pid = Pid::new(&dm.am, &dm.bm, &dm.cm, GAINS, &reference(), 0).unwrap();
     let base = simulate(&plant, &mut pid, &refn, 3 * N, &mut |_, _| 0.0).unwrap();
-    let pid = Pid::new(&dm.am, &dm.bm, &dm.cm, GAINS, &r, 0).unwrap();
-    let mut rc = PlugInRc::new(
-        pid,
-        RcParams {
-            kr: 0.3,
-            lead: 1,
-            q_filter: false,
-        },
-        N,
-    );
-    let periods = 120;
+    let mut rc = rc_on(&dm, RC);
+    let periods = 40;
     let tr = simulate(&plant, &mut rc, &refn, periods * N, &mut |_, _| 0.0).unwrap();
     for j in 0..2 {
         let b = &base.e[j][2 * N + 1..];
         let l = &tr.e[j][(periods - 1) * N + 1..];
-        for h in 1..=3 {
+        for h in 1..=RC.pass {
             let (hb, hl) = (harmonic(b, h), harmonic(l, h));
-            assert!(hl < 1e-4 * hb, "joint {j}, harmonic {h}: {hl} vs {hb}");
+            assert!(
+                hl < 1e-6 * hb.max(1e-6),
+                "joint {j}, harmonic {h}: {hl} vs {hb}"
+            );
         }
+        // Above the stop band nothing is learned: the PID's error stays.
+        for h in RC.stop + 1..RC.stop + 4 {
+            let (hb, hl) = (harmonic(b, h), harmonic(l, h));
+            assert!(
+                (hl - hb).abs() < 0.05 * hb,
+                "joint {j}, harmonic {h}: {hl} vs {hb}"
+            );
+        }
+    }
+}
+
+#[test]
+fn filters_have_the_designed_values_at_the_harmonics() {
+    // Frequency sampling: the FIR responses at ω_h equal Q_h and Q_h·kr·Ps_model⁻¹, where
+    // Ps_model is evaluated here from the closed-loop matrix of the PID loop (an
+    // independent route: v enters where u does, e = −y).
+    let (dm, plant) = arm();
+    let rc = rc_on(&dm, RC);
+    let acl = rc.pid().closed_loop(&plant);
+    let n = plant.a.nrows();
+    let mut bv = DMatrix::zeros(n + 6, 2);
+    bv.view_mut((0, 0), (n, 2)).copy_from(&plant.b);
+    let mut cy = DMatrix::zeros(2, n + 6);
+    cy.view_mut((0, 0), (2, n)).copy_from(&plant.c);
+    let res = crate::analysis::Resolvent::new(&acl, &bv, &cy);
+    for h in [1usize, 5, 12, 18] {
+        let w = 2.0 * std::f64::consts::PI * h as f64 / N as f64;
+        let (q, hm) = rc.filters(w);
+        let qd = if h <= RC.pass {
+            1.0
+        } else {
+            0.5 * (1.0 + (std::f64::consts::PI * (h - RC.pass) as f64 / 12.0).cos())
+        };
+        assert!((q - qd).abs() < 1e-9, "h {h}: {q} vs {qd}");
+        let ps = res.eval(w).unwrap();
+        let want = DMatrix::identity(2, 2) * C64::new(qd * RC.kr, 0.0);
+        let got = &hm * &ps;
+        assert!((got - want).norm() < 1e-7, "h {h}");
+    }
+}
+
+#[test]
+fn period_map_predicts_the_simulated_decay() {
+    // Plant gain 0.6 and freq_scale 1.1: the error's deviation from its limit at harmonic
+    // h, period by period, follows Δ_{j+1} ≈ M(ω_h) Δ_j with M from the frequency
+    // responses of the true plant; the simulation knows nothing of M. A slow learning
+    // gain keeps the change within one period small (the DFT of a period sees a decaying,
+    // not a periodic signal: the relation holds to first order in ln|λ|, 2–4 % here).
+    // Harmonics 1–3 carry most of the reference; the weaker ones see the leakage of
+    // these at first order.
+    let (dm, _) = arm();
+    let ss = ccf16(&TfModel::arm()).unwrap().frequency_scaled(1.1);
+    let plant = sampled_plant(&ss, 0.05, &Perturbation::uniform(2, 0.6, 0.0)).unwrap();
+    let mut rc = rc_on(&dm, RcParams { kr: 0.2, ..RC });
+    let refn = |k: u64| pick_and_place(k, 0.05, 20.0).to_vec();
+    let periods = 200;
+    let tr = simulate(&plant, &mut rc, &refn, periods * N, &mut |_, _| 0.0).unwrap();
+    let g = DMatrix::from_diagonal(&DVector::from_column_slice(&plant.gain));
+    let res = crate::analysis::Resolvent::new(&plant.a, &(&plant.b * g), &plant.c);
+    for h in [1usize, 2, 3] {
+        let w = 2.0 * std::f64::consts::PI * h as f64 / N as f64;
+        let ps =
+            process_sensitivity(&res.eval(w).unwrap(), &rc.pid().controller_response(w)).unwrap();
+        let map = rc.period_map(w, &ps);
+        let lim = dft(&tr.e, (periods - 1) * N + 1, h);
+        let delta = |p: usize| -> DVector<C64> {
+            let d = dft(&tr.e, p * N + 1, h);
+            DVector::from_iterator(2, d.iter().zip(&lim).map(|(a, b)| a - b))
+        };
+        for p in [5usize, 10, 20] {
+            let (d0, d1) = (delta(p), delta(p + 1));
+            let pred = &map * &d0;
+            let rel = (&pred - &d1).norm() / d1.norm();
+            assert!(
+                rel < 0.05,
+                "h {h}, period {p}: predicted {pred} vs {d1} ({rel})"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_index_separates_converging_from_diverging_loops() {
+    // Without the low pass (Q = 1 up to Nyquist but for the last harmonic) the model's
+    // errors near Nyquist make σ_max(M) > 1 at freq_scale 0.8, and the simulated error
+    // grows; with the study's Q the index is < 1 and the error stays bounded.
+    let (dm, _) = arm();
+    let ss = ccf16(&TfModel::arm()).unwrap().frequency_scaled(0.8);
+    let plant = sampled_plant(&ss, 0.05, &Perturbation::nominal(2)).unwrap();
+    let omegas: Vec<f64> = (0..=800)
+        .map(|i| std::f64::consts::PI * i as f64 / 800.0)
+        .collect();
+    let refn = |k: u64| pick_and_place(k, 0.05, 20.0).to_vec();
+    let wide = RcParams {
+        kr: 0.5,
+        pass: N / 2 - 2,
+        stop: N / 2,
+    };
+    for (params, stable) in [(RC, true), (wide, false)] {
+        let mut rc = rc_on(&dm, params);
+        let idx = rc.index(&plant, &omegas).unwrap();
+        assert_eq!(idx < 1.0, stable, "{params:?}: index {idx}");
+        let tr = simulate(&plant, &mut rc, &refn, 60 * N, &mut |_, _| 0.0).unwrap();
+        let r = |p: usize| {
+            let e = &tr.e[0][(p - 1) * N + 1..p * N + 1];
+            (e.iter().map(|x| x * x).sum::<f64>() / N as f64).sqrt()
+        };
+        let grows = !(r(60).is_finite()) || r(60) > 2.0 * r(30);
+        assert_eq!(!grows, stable, "{params:?}: RMS {} → {}", r(30), r(60));
     }
 }

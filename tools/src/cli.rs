@@ -40,6 +40,10 @@ pub enum StudyPart {
     Harmonics,
     /// Laguerre parameterization vs the pulse basis.
     Laguerre,
+    /// Amplitude, rate and output limits; actuator saturation and recovery.
+    Constraints,
+    /// PID with feedforward and the plug-in repetitive controller beside the PRC.
+    Baselines,
     /// Everything (what docs/REPORT.md shows).
     All,
 }
@@ -103,6 +107,8 @@ pub fn study(root: &Path, a: StudyArgs) -> Result<ExitCode> {
         StudyPart::Robust => study::Part::Robust,
         StudyPart::Harmonics => study::Part::Harmonics,
         StudyPart::Laguerre => study::Part::Laguerre,
+        StudyPart::Constraints => study::Part::Constraints,
+        StudyPart::Baselines => study::Part::Baselines,
         StudyPart::All => study::Part::All,
     };
     study::run(

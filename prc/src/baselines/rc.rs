@@ -93,7 +93,7 @@ impl PlugInRc {
         b: &DMatrix<f64>,
         c: &DMatrix<f64>,
     ) -> Option<Self> {
-        if n < 4 || n % 2 != 0 || params.stop <= params.pass || params.stop > n / 2 {
+        if n < 4 || !n.is_multiple_of(2) || params.stop <= params.pass || params.stop > n / 2 {
             return None;
         }
         let m = b.ncols();

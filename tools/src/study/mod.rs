@@ -12,7 +12,9 @@
 //! cargo run --release -- study all --out docs/figures --report docs/REPORT.md
 //! ```
 
+mod baselines;
 mod cache;
+mod constraints;
 mod harmonics;
 mod laguerre;
 mod markers;
@@ -55,6 +57,10 @@ pub enum Part {
     Harmonics,
     /// The Laguerre parameterization against the pulse basis.
     Laguerre,
+    /// Amplitude, rate and output limits in both modes; actuator saturation and recovery.
+    Constraints,
+    /// PID with model-inversion feedforward and the plug-in RC beside the PRC.
+    Baselines,
     /// All of them.
     All,
 }
@@ -76,6 +82,7 @@ pub(crate) enum Sys {
     Paper,
     PaperNoise,
     Robust,
+    Constrained,
 }
 
 impl Sys {
@@ -87,6 +94,10 @@ impl Sys {
                 include_str!("../../../systems/paper_noise.toml"),
             ),
             Sys::Robust => ("robust.toml", include_str!("../../../systems/robust.toml")),
+            Sys::Constrained => (
+                "constrained.toml",
+                include_str!("../../../systems/constrained.toml"),
+            ),
         }
     }
 }
@@ -297,11 +308,20 @@ pub fn run(root: &Path, part: Part, opts: Options) -> Result<()> {
     };
     let t0 = Instant::now();
     let parts: &[Part] = match part {
-        Part::All => &[Part::Paper, Part::Robust, Part::Harmonics, Part::Laguerre],
+        Part::All => &[
+            Part::Paper,
+            Part::Robust,
+            Part::Harmonics,
+            Part::Laguerre,
+            Part::Constraints,
+            Part::Baselines,
+        ],
         p => std::slice::from_ref(match p {
             Part::Paper => &Part::Paper,
             Part::Robust => &Part::Robust,
             Part::Harmonics => &Part::Harmonics,
+            Part::Constraints => &Part::Constraints,
+            Part::Baselines => &Part::Baselines,
             _ => &Part::Laguerre,
         }),
     };
@@ -312,6 +332,8 @@ pub fn run(root: &Path, part: Part, opts: Options) -> Result<()> {
             Part::Robust => st.robust()?,
             Part::Harmonics => st.harmonics()?,
             Part::Laguerre => st.laguerre()?,
+            Part::Constraints => st.constraints()?,
+            Part::Baselines => st.baselines()?,
             Part::All => unreachable!(),
         }
         println!("study {p:?}: {:.1} s", t.elapsed().as_secs_f64());

@@ -72,56 +72,46 @@ fn run(kind: &Kind, pert: &sim::Perturbed, periods: usize) -> Result<sim::SimRun
     }
 }
 
-/// The stability index of `kind` with the true plant: input gain g, dead time τ,
-/// frequency scale α (< 1: stable; the spectral radius, for the RC the small-gain index).
+/// The stability index of a baseline with the true plant: input gain g, dead time τ,
+/// frequency scale α (< 1: stable; the PID loop's spectral radius, for the RC the
+/// small-gain index of `prc::baselines::PlugInRc::index`).
 fn index(kind: &Kind, g: f64, tau: f64, alpha: f64) -> Result<f64, AnalysisError> {
     let bad = |what: &str| AnalysisError::Dimensions(format!("{what} failed"));
-    match kind {
-        Kind::Prc(s) => {
-            let pert = sim::Perturbed {
-                gain: g,
-                dead_time: tau,
-                freq_scale: alpha,
-                ..sim::Perturbed::nominal()
-            };
-            pert.spectral_radius(s)
-                .map_err(|e| AnalysisError::Dimensions(format!("{e:#}")))
-        }
-        _ => {
-            let ss = prc::realization::ccf16(&prc::model::TfModel::arm())
-                .map_err(|_| bad("model"))?
-                .frequency_scaled(alpha);
-            let plant = sampled_plant(&ss, 0.05, &Perturbation::uniform(2, g, tau))?;
-            let (a, b, c) = sim::arm_sampled(0.05).map_err(|_| bad("model"))?;
-            let r = reference();
-            let ff = match kind {
-                Kind::Pid { ff } | Kind::Rc { ff } => *ff,
-                Kind::Prc(_) => 0,
-            };
-            let pid = Pid::new(&a, &b, &c, PID, &r, ff).ok_or_else(|| bad("PID design"))?;
-            if let Kind::Rc { .. } = kind {
-                let rc = PlugInRc::new(pid, RC, P, &a, &b, &c).ok_or_else(|| bad("RC design"))?;
-                let omegas: Vec<f64> = (0..=4 * P)
-                    .map(|i| std::f64::consts::PI * i as f64 / (4 * P) as f64)
-                    .collect();
-                rc.index(&plant, &omegas).ok_or_else(|| bad("RC index"))
-            } else {
-                prc::closed_loop::spectral_radius(&pid.closed_loop(&plant))
-                    .ok_or_else(|| bad("eigenvalues"))
-            }
-        }
+    let ss = prc::realization::ccf16(&prc::model::TfModel::arm())
+        .map_err(|_| bad("model"))?
+        .frequency_scaled(alpha);
+    let plant = sampled_plant(&ss, 0.05, &Perturbation::uniform(2, g, tau))?;
+    let (a, b, c) = sim::arm_sampled(0.05).map_err(|_| bad("model"))?;
+    let r = reference();
+    let ff = match kind {
+        Kind::Pid { ff } | Kind::Rc { ff } => *ff,
+        Kind::Prc(_) => unreachable!("the PRC rows use the designed controller"),
+    };
+    let pid = Pid::new(&a, &b, &c, PID, &r, ff).ok_or_else(|| bad("PID design"))?;
+    if let Kind::Rc { .. } = kind {
+        let rc = PlugInRc::new(pid, RC, P, &a, &b, &c).ok_or_else(|| bad("RC design"))?;
+        let omegas: Vec<f64> = (0..=4 * P)
+            .map(|i| std::f64::consts::PI * i as f64 / (4 * P) as f64)
+            .collect();
+        rc.index(&plant, &omegas).ok_or_else(|| bad("RC index"))
+    } else {
+        prc::closed_loop::spectral_radius(&pid.closed_loop(&plant))
+            .ok_or_else(|| bad("eigenvalues"))
     }
 }
 
-/// The stable interval of freq_scale α around 1 (scan + bisection to 1e-3).
-fn freq_interval(kind: &Kind) -> Result<Margins, AnalysisError> {
+/// The stable interval of freq_scale α around 1 (scan + bisection to 1e-3) for the
+/// stability index `index(α)`.
+fn freq_interval(
+    index: &mut dyn FnMut(f64) -> Result<f64, AnalysisError>,
+) -> Result<Margins, AnalysisError> {
     let opts = MarginOptions {
         gains_down: vec![0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.6, 0.5],
         gains_up: vec![1.05, 1.1, 1.15, 1.2, 1.3, 1.5, 2.0],
         dead_times: Vec::new(),
         rel_tol: 1e-3,
     };
-    margins_of(&mut |alpha, _| index(kind, 1.0, 0.0, alpha), 0.0, &opts)
+    margins_of(&mut |alpha, _| index(alpha), 0.0, &opts)
 }
 
 impl Study {
@@ -188,12 +178,23 @@ impl Study {
             )?;
             let pr = nom.period_rms();
             let conv = |r: &sim::SimRun| r.periods_to(2.0).map_or("–".into(), |p| p.to_string());
-            let (m, states, step) = match kind {
+            let (m, fs, states, step) = match kind {
                 Kind::Prc(s) => {
                     let a = self.analysis(s, true)?;
                     let (us, _) = step_times(&s.config)?;
+                    // One design; the loop is re-closed with each frequency-scaled plant.
+                    let (ctrl, ss, _) = analyze::design(s)?;
+                    let fs = freq_interval(&mut |alpha| {
+                        prc::analysis::loop_spectral_radius(
+                            &ctrl,
+                            &ss.frequency_scaled(alpha),
+                            &Perturbation::nominal(2),
+                        )
+                    })
+                    .map_err(|e| anyhow!("{label}: {e}"))?;
                     (
                         a.margins.clone().map_err(|e| anyhow!("{e}"))?,
+                        fs,
                         a.n_states.to_string(),
                         format!("{us:.2}"),
                     )
@@ -209,10 +210,11 @@ impl Study {
                         Kind::Rc { .. } => format!("6 + 2 × {} (e, v over 2 periods)", 2 * P),
                         _ => "6".into(),
                     };
-                    (m, states, "–".into())
+                    let fs = freq_interval(&mut |alpha| index(kind, 1.0, 0.0, alpha))
+                        .map_err(|e| anyhow!("{label}: {e}"))?;
+                    (m, fs, states, "–".into())
                 }
             };
-            let fs = freq_interval(kind).map_err(|e| anyhow!("{label}: {e}"))?;
             let du = noisy.du_rms(2 * P);
             let lr = low.period_rms();
             t.row(vec![
@@ -222,7 +224,11 @@ impl Study {
                 pair(pr[0][2], pr[1][2]),
                 pair(pr[0][19], pr[1][19]),
                 format!("{} / {}", conv(&nom), conv(&low)),
-                pair(lr[0][periods - 1], lr[1][periods - 1]),
+                if lr.iter().all(|v| v[periods - 1].is_finite()) {
+                    pair(lr[0][periods - 1], lr[1][periods - 1])
+                } else {
+                    "diverges".into()
+                },
                 gain_interval(&m),
                 dead_time_ms(&m),
                 gain_interval(&fs),

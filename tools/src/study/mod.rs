@@ -17,6 +17,7 @@ mod cache;
 mod constraints;
 mod harmonics;
 mod laguerre;
+mod loops;
 mod markers;
 mod paper;
 mod robust;
@@ -337,6 +338,12 @@ pub fn run(root: &Path, part: Part, opts: Options) -> Result<()> {
             Part::All => unreachable!(),
         }
         println!("study {p:?}: {:.1} s", t.elapsed().as_secs_f64());
+    }
+    if part == Part::All {
+        st.fragment(
+            "study-time",
+            format!("{:.1} min", t0.elapsed().as_secs_f64() / 60.0),
+        );
     }
     st.finish()?;
     println!("study done in {:.1} s", t0.elapsed().as_secs_f64());

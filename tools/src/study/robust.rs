@@ -89,6 +89,13 @@ impl Study {
             format!("\n```text\n$ cosim analyze --set internal_model=1 --set harmonics=40 --set observer_weighting=1\n{}```\n", analyze::render(&a)),
         );
         self.fragment("robust-deadtime", dead_time_ms(&m));
+        let ms = a.peak_s.1;
+        self.fragment("robust-peak-s", num(ms));
+        self.fragment("robust-peak-t", num(a.peak_t.1));
+        self.fragment(
+            "robust-gain-guarantee",
+            format!("{}–{}", num(ms / (ms + 1.0)), num(ms / (ms - 1.0))),
+        );
         self.table("robust-check", &t)?;
 
         // Side by side with Table 1.
@@ -203,7 +210,7 @@ impl Study {
             (1100, 420),
         )?;
         self.robust_frontier()?;
-        Ok(())
+        self.loop_views()
     }
 
     /// Why freq_scale is hard (the mismatch phase per harmonic) and the frontier of
@@ -253,16 +260,21 @@ impl Study {
         )?;
 
         // The frontier over (rob, p): all perturbations, 60 periods each, in process.
-        let candidates: Vec<(String, f64, f64)> = vec![
-            ("before (rob 1e4, p = 1)".into(), 1e4, 1.0),
-            ("rob 3e4, p = 1".into(), 3e4, 1.0),
-            ("rob 1e5, p = 1".into(), 1e5, 1.0),
-            ("rob 1e5, p = 0.5 (recommended)".into(), 1e5, 0.5),
-            ("rob 1e5, p = 0.25".into(), 1e5, 0.25),
-            ("rob 2e5, p = 0".into(), 2e5, 0.0),
+        // (label, rob, p, K); the last three are the second attempt at ≤ 20 periods at
+        // gain 0.3 (faster learning, or fewer harmonics to learn).
+        let candidates: Vec<(String, f64, f64, usize)> = vec![
+            ("before (rob 1e4, p = 1)".into(), 1e4, 1.0, 40),
+            ("rob 3e4, p = 1".into(), 3e4, 1.0, 40),
+            ("rob 1e5, p = 1".into(), 1e5, 1.0, 40),
+            ("rob 1e5, p = 0.5 (recommended)".into(), 1e5, 0.5, 40),
+            ("rob 1e5, p = 0.25".into(), 1e5, 0.25, 40),
+            ("rob 2e5, p = 0".into(), 2e5, 0.0, 40),
+            ("rob 5e4, p = 0.5".into(), 5e4, 0.5, 40),
+            ("rob 3e4, p = 0.75".into(), 3e4, 0.75, 40),
+            ("rob 5e4, p = 0.5, K = 30".into(), 5e4, 0.5, 30),
         ];
         let mut head = vec![
-            "observer tuning (K = 40, periodic start)".to_string(),
+            "observer tuning (periodic start; K = 40 unless said)".to_string(),
             "nominal RMS, period 3 [deg] j1 / j2".into(),
         ];
         for (label, _, _) in robust_perturbations() {
@@ -273,9 +285,10 @@ impl Study {
         let hr: Vec<&str> = head.iter().map(String::as_str).collect();
         let mut t = Table::new(&hr);
         let periods = 60;
-        for (label, rob, p) in candidates {
+        for (label, rob, p, k) in candidates {
             let mut s = robust(1.0, 0.0);
             s.config.rob = rob;
+            s.config.harmonics = k;
             s.config.weighting = ObserverWeighting::Harmonic { exponent: p };
             let nom = sim::simulate_prc(&s.config, &sim::Perturbed::nominal(), 3)?.period_rms();
             let mut row = vec![label, pair(nom[0][2], nom[1][2])];
@@ -307,8 +320,11 @@ impl Study {
                 }
             }
             row.push(conv.join(" / "));
+            let accurate = nom[0][2] <= 0.006 && nom[1][2] <= 0.009;
             row.push(if !unstable.is_empty() {
                 format!("unstable at {}", unstable.join(", "))
+            } else if !accurate {
+                "nominal RMS (≤ 0.006 / 0.009)".into()
             } else {
                 "convergence at gain 0.3".into()
             });

@@ -297,3 +297,34 @@ impl Study {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn disk_margin_of_a_delayed_gain_matches_its_classical_gain_margin() {
+        // L(z) = k/z: T = k/(z + k), S − 1/2 peaks at ω = π with 1/2 + k/(1 − k), so
+        // α = 2(1 − k)/(1 + k); the closed-loop pole −g·k leaves the unit circle at g = 1/k,
+        // which the disk's upper gain (1 + α/2)/(1 − α/2) reproduces exactly (the worst
+        // perturbation is a pure gain at ω = π).
+        let k = 0.5;
+        let lp = ClosedLoop {
+            a: DMatrix::from_element(1, 1, -k),
+            b: DMatrix::from_element(1, 1, 1.0),
+            c: DMatrix::from_element(1, 1, -k),
+        };
+        let omegas: Vec<f64> = (0..=1000)
+            .map(|i| std::f64::consts::PI * i as f64 / 1000.0)
+            .collect();
+        let (alpha, f) = disk_margin(&lp, &omegas, 0.05);
+        assert!(
+            (alpha - 2.0 * (1.0 - k) / (1.0 + k)).abs() < 1e-12,
+            "{alpha}"
+        );
+        assert!((f - 10.0).abs() < 1e-9, "{f}");
+        let h = alpha / 2.0;
+        assert!(((1.0 + h) / (1.0 - h) - 1.0 / k).abs() < 1e-12);
+        assert_eq!(disk_text(alpha).0, format!("{} – {}", num(k), num(1.0 / k)));
+    }
+}

@@ -50,9 +50,10 @@ fn series_of(run: &Run, values: &[f64], from: usize) -> Vec<(f64, f64)> {
 
 impl Study {
     pub(crate) fn constraints(&mut self) -> Result<()> {
-        let modes: Vec<(&str, Vec<String>)> = vec![
-            ("Table 1", Vec::new()),
-            ("recommended", robust(1.0, 0.0).fmu_settings()),
+        // (mode, tag of its figures and fragments, PrcController settings)
+        let modes: Vec<(&str, &str, Vec<String>)> = vec![
+            ("Table 1", "table1", Vec::new()),
+            ("recommended", "robust", robust(1.0, 0.0).fmu_settings()),
         ];
         let mut t = Table::new(&[
             "mode",
@@ -64,7 +65,7 @@ impl Study {
             "qp_status 1 / 2 [% of the samples]",
         ]);
         let from = (LAST - 1) * P;
-        for (mode, base) in &modes {
+        for (mode, tag, base) in &modes {
             let free = self.run(Sys::Constrained, base, None)?;
             if let Some(f) = &free.failure {
                 bail!("{mode}: {f}");
@@ -192,19 +193,11 @@ impl Study {
                 runs.push(run);
             }
             self.fragment(
-                &format!(
-                    "cmd-constrained-{}",
-                    if *mode == "Table 1" {
-                        "table1"
-                    } else {
-                        "robust"
-                    }
-                ),
+                &format!("cmd-constrained-{tag}"),
                 format!("`{}`", runs[5].command),
             );
             // Figure: u1 with its amplitude limits, Δu1 with its rate limit, y2 with its
             // output limit, qp_status of the three, over the last period.
-            let tail = |v: &[f64]| -> Vec<f64> { v.to_vec() };
             let du_of = |r: &Run| -> Vec<f64> {
                 let u = r.col("PrcController.u1");
                 std::iter::once(0.0)
@@ -234,13 +227,13 @@ impl Study {
                             "unconstrained",
                             0,
                             Style::Thin,
-                            series_of(&runs[0], &tail(runs[0].col("PrcController.u1")), from),
+                            series_of(&runs[0], runs[0].col("PrcController.u1"), from),
                         ),
                         Series::new(
                             "limited",
                             1,
                             Style::Solid,
-                            series_of(&runs[1], &tail(runs[1].col("PrcController.u1")), from),
+                            series_of(&runs[1], runs[1].col("PrcController.u1"), from),
                         ),
                         hline("limits", 3, ulo),
                         hline("", 3, uhi),
@@ -274,13 +267,13 @@ impl Study {
                             "reference r2",
                             2,
                             Style::Thin,
-                            series_of(&runs[3], &tail(runs[3].col("PrcController.r2")), from),
+                            series_of(&runs[3], runs[3].col("PrcController.r2"), from),
                         ),
                         Series::new(
                             "y2, limited",
                             1,
                             Style::Solid,
-                            series_of(&runs[3], &tail(runs[3].col("ArmPlant.y2")), from),
+                            series_of(&runs[3], runs[3].col("ArmPlant.y2"), from),
                         ),
                         hline("limit", 3, ymin),
                     ],
@@ -321,14 +314,7 @@ impl Study {
                     )
                 },
             ];
-            let file = format!(
-                "constraints-{}.png",
-                if *mode == "Table 1" {
-                    "table1"
-                } else {
-                    "robust"
-                }
-            );
+            let file = format!("constraints-{tag}.png");
             let path = self.figure(&file);
             write_figure(
                 &path,
@@ -348,13 +334,13 @@ impl Study {
                             "no controller limits",
                             0,
                             Style::Solid,
-                            series_of(&runs[4], &tail(runs[4].col("PrcController.u2")), from),
+                            series_of(&runs[4], runs[4].col("PrcController.u2"), from),
                         ),
                         Series::new(
                             "controller limits ±80",
                             1,
                             Style::Solid,
-                            series_of(&runs[5], &tail(runs[5].col("PrcController.u2")), from),
+                            series_of(&runs[5], runs[5].col("PrcController.u2"), from),
                         ),
                         hline("saturation", 3, SAT),
                     ],
@@ -395,14 +381,7 @@ impl Study {
                     Legend::UpperRight,
                 ),
             ];
-            let file = format!(
-                "saturation-{}.png",
-                if *mode == "Table 1" {
-                    "table1"
-                } else {
-                    "robust"
-                }
-            );
+            let file = format!("saturation-{tag}.png");
             let path = self.figure(&file);
             write_figure(
                 &path,

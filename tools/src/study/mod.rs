@@ -12,9 +12,12 @@
 //! cargo run --release -- study all --out docs/figures --report docs/REPORT.md
 //! ```
 
+mod baselines;
 mod cache;
+mod constraints;
 mod harmonics;
 mod laguerre;
+mod loops;
 mod markers;
 mod paper;
 mod robust;
@@ -55,6 +58,10 @@ pub enum Part {
     Harmonics,
     /// The Laguerre parameterization against the pulse basis.
     Laguerre,
+    /// Amplitude, rate and output limits in both modes; actuator saturation and recovery.
+    Constraints,
+    /// PID with model-inversion feedforward and the plug-in RC beside the PRC.
+    Baselines,
     /// All of them.
     All,
 }
@@ -76,6 +83,7 @@ pub(crate) enum Sys {
     Paper,
     PaperNoise,
     Robust,
+    Constrained,
 }
 
 impl Sys {
@@ -87,6 +95,10 @@ impl Sys {
                 include_str!("../../../systems/paper_noise.toml"),
             ),
             Sys::Robust => ("robust.toml", include_str!("../../../systems/robust.toml")),
+            Sys::Constrained => (
+                "constrained.toml",
+                include_str!("../../../systems/constrained.toml"),
+            ),
         }
     }
 }
@@ -297,11 +309,20 @@ pub fn run(root: &Path, part: Part, opts: Options) -> Result<()> {
     };
     let t0 = Instant::now();
     let parts: &[Part] = match part {
-        Part::All => &[Part::Paper, Part::Robust, Part::Harmonics, Part::Laguerre],
+        Part::All => &[
+            Part::Paper,
+            Part::Robust,
+            Part::Harmonics,
+            Part::Laguerre,
+            Part::Constraints,
+            Part::Baselines,
+        ],
         p => std::slice::from_ref(match p {
             Part::Paper => &Part::Paper,
             Part::Robust => &Part::Robust,
             Part::Harmonics => &Part::Harmonics,
+            Part::Constraints => &Part::Constraints,
+            Part::Baselines => &Part::Baselines,
             _ => &Part::Laguerre,
         }),
     };
@@ -312,9 +333,17 @@ pub fn run(root: &Path, part: Part, opts: Options) -> Result<()> {
             Part::Robust => st.robust()?,
             Part::Harmonics => st.harmonics()?,
             Part::Laguerre => st.laguerre()?,
+            Part::Constraints => st.constraints()?,
+            Part::Baselines => st.baselines()?,
             Part::All => unreachable!(),
         }
         println!("study {p:?}: {:.1} s", t.elapsed().as_secs_f64());
+    }
+    if part == Part::All {
+        st.fragment(
+            "study-time",
+            format!("{:.1} min", t0.elapsed().as_secs_f64() / 60.0),
+        );
     }
     st.finish()?;
     println!("study done in {:.1} s", t0.elapsed().as_secs_f64());

@@ -175,62 +175,32 @@ pub type fmi2SetupExperimentTYPE = unsafe extern "C" fn(
 ) -> fmi2Status;
 /// `fmi2EnterInitializationModeTYPE` (also Exit, Terminate, Reset, CancelStep).
 pub type fmi2ComponentOnlyTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-/// `fmi2GetRealTYPE`.
-pub type fmi2GetRealTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *mut fmi2Real,
-) -> fmi2Status;
-/// `fmi2GetIntegerTYPE`.
-pub type fmi2GetIntegerTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *mut fmi2Integer,
-) -> fmi2Status;
-/// `fmi2GetBooleanTYPE`.
-pub type fmi2GetBooleanTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *mut fmi2Boolean,
-) -> fmi2Status;
-/// `fmi2GetStringTYPE`.
-pub type fmi2GetStringTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *mut fmi2String,
-) -> fmi2Status;
-/// `fmi2SetRealTYPE`.
-pub type fmi2SetRealTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2Real,
-) -> fmi2Status;
-/// `fmi2SetIntegerTYPE`.
-pub type fmi2SetIntegerTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2Integer,
-) -> fmi2Status;
-/// `fmi2SetBooleanTYPE`.
-pub type fmi2SetBooleanTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2Boolean,
-) -> fmi2Status;
-/// `fmi2SetStringTYPE`.
-pub type fmi2SetStringTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2String,
-) -> fmi2Status;
+/// The eight value accessors share one signature but for the element type and whether the
+/// buffer is read or written; one macro spells it once.
+macro_rules! value_accessor_types {
+    ($($get:ident, $set:ident: $t:ty;)*) => {$(
+        #[doc = concat!("`", stringify!($get), "`.")]
+        pub type $get = unsafe extern "C" fn(
+            fmi2Component,
+            *const fmi2ValueReference,
+            usize,
+            *mut $t,
+        ) -> fmi2Status;
+        #[doc = concat!("`", stringify!($set), "`.")]
+        pub type $set = unsafe extern "C" fn(
+            fmi2Component,
+            *const fmi2ValueReference,
+            usize,
+            *const $t,
+        ) -> fmi2Status;
+    )*};
+}
+value_accessor_types! {
+    fmi2GetRealTYPE, fmi2SetRealTYPE: fmi2Real;
+    fmi2GetIntegerTYPE, fmi2SetIntegerTYPE: fmi2Integer;
+    fmi2GetBooleanTYPE, fmi2SetBooleanTYPE: fmi2Boolean;
+    fmi2GetStringTYPE, fmi2SetStringTYPE: fmi2String;
+}
 /// `fmi2GetFMUstateTYPE`.
 pub type fmi2GetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
 /// `fmi2SetFMUstateTYPE`.
@@ -276,18 +246,17 @@ pub type fmi2GetRealOutputDerivativesTYPE = unsafe extern "C" fn(
 /// `fmi2DoStepTYPE`.
 pub type fmi2DoStepTYPE =
     unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
-/// `fmi2GetStatusTYPE`.
-pub type fmi2GetStatusTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status;
-/// `fmi2GetRealStatusTYPE`.
-pub type fmi2GetRealStatusTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status;
-/// `fmi2GetIntegerStatusTYPE`.
-pub type fmi2GetIntegerStatusTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2Status;
-/// `fmi2GetBooleanStatusTYPE`.
-pub type fmi2GetBooleanStatusTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status;
-/// `fmi2GetStringStatusTYPE`.
-pub type fmi2GetStringStatusTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status;
+/// The five status queries differ only in the type of the value they return.
+macro_rules! status_query_types {
+    ($($name:ident: $t:ty;)*) => {$(
+        #[doc = concat!("`", stringify!($name), "`.")]
+        pub type $name = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut $t) -> fmi2Status;
+    )*};
+}
+status_query_types! {
+    fmi2GetStatusTYPE: fmi2Status;
+    fmi2GetRealStatusTYPE: fmi2Real;
+    fmi2GetIntegerStatusTYPE: fmi2Integer;
+    fmi2GetBooleanStatusTYPE: fmi2Boolean;
+    fmi2GetStringStatusTYPE: fmi2String;
+}

@@ -28,22 +28,22 @@ pub enum State {
 }
 
 impl State {
+    /// Every state, in code order.
+    pub const ALL: [State; 9] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepComplete,
+        State::StepInProgress,
+        State::StepFailed,
+        State::StepCanceled,
+        State::Terminated,
+        State::Error,
+        State::Fatal,
+    ];
+
     /// Decode a serialized state.
     pub fn from_u8(x: u8) -> Option<State> {
-        use State::*;
-        [
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            StepInProgress,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-            Fatal,
-        ]
-        .into_iter()
-        .find(|s| *s as u8 == x)
+        State::ALL.into_iter().find(|s| *s as u8 == x)
     }
 
     const fn bit(self) -> u16 {
@@ -86,6 +86,12 @@ const fn mask(states: &[State]) -> Mask {
     Mask(m)
 }
 
+/// Every state but `states`: the standard lists the few functions legal almost everywhere
+/// by what they exclude.
+const fn all_but(states: &[State]) -> Mask {
+    Mask(mask(&State::ALL).0 & !mask(states).0)
+}
+
 use State::*;
 
 impl Mask {
@@ -97,22 +103,11 @@ impl Mask {
 
     /// The states of the set, for messages.
     pub fn states(self) -> impl Iterator<Item = State> {
-        (0..=8u8)
-            .filter_map(State::from_u8)
-            .filter(move |s| self.contains(*s))
+        State::ALL.into_iter().filter(move |s| self.contains(*s))
     }
 
     /// `fmi2SetDebugLogging`.
-    pub const SET_DEBUG_LOGGING: Mask = mask(&[
-        Instantiated,
-        InitializationMode,
-        StepComplete,
-        StepInProgress,
-        StepFailed,
-        StepCanceled,
-        Terminated,
-        Error,
-    ]);
+    pub const SET_DEBUG_LOGGING: Mask = all_but(&[Fatal]);
     /// `fmi2SetupExperiment`.
     pub const SETUP_EXPERIMENT: Mask = mask(&[Instantiated]);
     /// `fmi2EnterInitializationMode`.
@@ -122,15 +117,7 @@ impl Mask {
     /// `fmi2Terminate`.
     pub const TERMINATE: Mask = mask(&[StepComplete, StepFailed]);
     /// `fmi2Reset`, and the FMU-state functions.
-    pub const RESET: Mask = mask(&[
-        Instantiated,
-        InitializationMode,
-        StepComplete,
-        StepFailed,
-        StepCanceled,
-        Terminated,
-        Error,
-    ]);
+    pub const RESET: Mask = all_but(&[StepInProgress, Fatal]);
     /// `fmi2Get{Real,Integer,Boolean,String}` and `fmi2GetDirectionalDerivative`.
     pub const GET: Mask = mask(&[
         InitializationMode,
@@ -174,6 +161,22 @@ mod tests {
         assert_eq!(
             Mask::SETUP_EXPERIMENT.states().collect::<Vec<_>>(),
             vec![Instantiated]
+        );
+        // FMI 2.0.4 table 4.2.4: fmi2SetDebugLogging everywhere but Fatal; fmi2Reset also
+        // not while a step is in progress.
+        assert_eq!(Mask::SET_DEBUG_LOGGING.states().count(), 8);
+        assert!(!Mask::SET_DEBUG_LOGGING.contains(Fatal));
+        assert_eq!(
+            Mask::RESET.states().collect::<Vec<_>>(),
+            vec![
+                Instantiated,
+                InitializationMode,
+                StepComplete,
+                StepFailed,
+                StepCanceled,
+                Terminated,
+                Error
+            ]
         );
         for s in 0..=8 {
             assert_eq!(State::from_u8(s).map(|x| x as u8), Some(s));

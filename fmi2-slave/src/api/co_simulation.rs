@@ -1,6 +1,6 @@
 //! The co-simulation functions of FMI 2.0 (§4.2): the step and the status queries.
 
-use super::{fail, non_finite_output, with_instance};
+use super::{Instance, fail, non_finite_output, with_instance};
 use crate::ffi::*;
 use crate::fsm::{Mask, State};
 use crate::variables::{Causality, VarType};
@@ -121,6 +121,38 @@ fn kind_name(kind: fmi2StatusKind) -> String {
     }
 }
 
+/// The shared body of the five status queries: the guard and the NULL check, then the
+/// one kind the query defines (`known`: the kind and how its value is read from the
+/// instance) or the refusal, `{kind} {why}`.
+///
+/// # Safety
+/// `c` as for every function; `value` NULL or writable.
+unsafe fn status_query<M: Model, T>(
+    c: fmi2Component,
+    f: &str,
+    kind: fmi2StatusKind,
+    value: *mut T,
+    known: Option<(fmi2StatusKind, fn(&Instance<M>) -> T)>,
+    why: &str,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
+            if value.is_null() {
+                return fail(&inst.logger, format!("{f}: value is NULL"));
+            }
+            match known {
+                Some((k, read)) if k == kind => {
+                    // SAFETY: non-null (checked), writable by the caller's contract.
+                    *value = read(inst);
+                    fmi2Status::fmi2OK
+                }
+                _ => fail(&inst.logger, format!("{f}: {} {why}", kind_name(kind))),
+            }
+        })
+    }
+}
+
 /// `fmi2GetStatus`: only `fmi2DoStepStatus` exists and it is defined only while a step is
 /// pending, which never happens here.
 ///
@@ -131,22 +163,9 @@ pub unsafe fn get_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    let f = "fmi2GetStatus";
+    let why = "is not available: fmi2DoStep runs synchronously and never returns fmi2Pending";
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
-            if value.is_null() {
-                return fail(&inst.logger, format!("{f}: value is NULL"));
-            }
-            fail(
-                &inst.logger,
-                format!(
-                    "{f}: {} is not available: fmi2DoStep runs synchronously and never returns fmi2Pending",
-                    kind_name(kind)
-                ),
-            )
-        })
-    }
+    unsafe { status_query::<M, _>(c, "fmi2GetStatus", kind, value, None, why) }
 }
 
 /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is the FMU time.
@@ -158,26 +177,13 @@ pub unsafe fn get_real_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    let f = "fmi2GetRealStatus";
+    let time = (
+        FMI2_LAST_SUCCESSFUL_TIME,
+        (|inst| inst.time) as fn(&Instance<M>) -> f64,
+    );
+    let why = "is not a Real status (only fmi2LastSuccessfulTime)";
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
-            if value.is_null() {
-                return fail(&inst.logger, format!("{f}: value is NULL"));
-            }
-            if kind != FMI2_LAST_SUCCESSFUL_TIME {
-                return fail(
-                    &inst.logger,
-                    format!(
-                        "{f}: {} is not a Real status (only fmi2LastSuccessfulTime)",
-                        kind_name(kind)
-                    ),
-                );
-            }
-            *value = inst.time;
-            fmi2Status::fmi2OK
-        })
-    }
+    unsafe { status_query(c, "fmi2GetRealStatus", kind, value, Some(time), why) }
 }
 
 /// `fmi2GetIntegerStatus`: FMI 2.0 defines no Integer status.
@@ -189,20 +195,9 @@ pub unsafe fn get_integer_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    let f = "fmi2GetIntegerStatus";
+    let why = "is not an Integer status (FMI 2.0 defines none)";
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
-            let _ = value;
-            fail(
-                &inst.logger,
-                format!(
-                    "{f}: {} is not an Integer status (FMI 2.0 defines none)",
-                    kind_name(kind)
-                ),
-            )
-        })
-    }
+    unsafe { status_query::<M, _>(c, "fmi2GetIntegerStatus", kind, value, None, why) }
 }
 
 /// `fmi2GetBooleanStatus`: `fmi2Terminated` is always false (the FMU never asks to stop).
@@ -214,26 +209,13 @@ pub unsafe fn get_boolean_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    let f = "fmi2GetBooleanStatus";
+    let never = (
+        FMI2_TERMINATED,
+        (|_| FMI2_FALSE) as fn(&Instance<M>) -> fmi2Boolean,
+    );
+    let why = "is not a Boolean status (only fmi2Terminated)";
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
-            if value.is_null() {
-                return fail(&inst.logger, format!("{f}: value is NULL"));
-            }
-            if kind != FMI2_TERMINATED {
-                return fail(
-                    &inst.logger,
-                    format!(
-                        "{f}: {} is not a Boolean status (only fmi2Terminated)",
-                        kind_name(kind)
-                    ),
-                );
-            }
-            *value = FMI2_FALSE;
-            fmi2Status::fmi2OK
-        })
-    }
+    unsafe { status_query(c, "fmi2GetBooleanStatus", kind, value, Some(never), why) }
 }
 
 /// `fmi2GetStringStatus`: `fmi2PendingStatus` is defined only while a step is pending.
@@ -245,18 +227,7 @@ pub unsafe fn get_string_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    let f = "fmi2GetStringStatus";
+    let why = "is not available: no asynchronous steps";
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
-            let _ = value;
-            fail(
-                &inst.logger,
-                format!(
-                    "{f}: {} is not available: no asynchronous steps",
-                    kind_name(kind)
-                ),
-            )
-        })
-    }
+    unsafe { status_query::<M, _>(c, "fmi2GetStringStatus", kind, value, None, why) }
 }

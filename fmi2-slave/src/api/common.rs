@@ -398,6 +398,28 @@ getter!(
     }
 );
 
+/// The value references of `fmi2GetString` / `fmi2SetString` after the NULL checks;
+/// `Err` is the status to return at once (an error, or OK when `nvr = 0`).
+///
+/// # Safety
+/// `vr` NULL or `nvr` long.
+unsafe fn string_references<'a>(
+    logger: &Logger,
+    f: &str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> Result<&'a [fmi2ValueReference], fmi2Status> {
+    if !check_arrays(logger, f, vr, nvr, value) {
+        return Err(fmi2Status::fmi2Error);
+    }
+    if nvr == 0 {
+        return Err(fmi2Status::fmi2OK);
+    }
+    // SAFETY: non-null (checked) and `nvr` long (FMI contract).
+    Ok(unsafe { std::slice::from_raw_parts(vr, nvr) })
+}
+
 /// `fmi2GetString`: the returned pointers stay valid until the next `fmi2GetString` on
 /// this instance (or its reset/free).
 ///
@@ -413,18 +435,14 @@ pub unsafe fn get_string<M: Model>(
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, f, Mask::GET, |inst| {
-            if !check_arrays(&inst.logger, f, vr, nvr, value) {
-                return fmi2Status::fmi2Error;
-            }
-            if nvr == 0 {
-                return fmi2Status::fmi2OK;
-            }
+            let vrs = match string_references(&inst.logger, f, vr, nvr, value) {
+                Ok(vrs) => vrs,
+                Err(status) => return status,
+            };
             let status = inst.ensure_initialized(f);
             if status != fmi2Status::fmi2OK {
                 return status;
             }
-            // SAFETY: non-null (checked) and `nvr` long (FMI contract).
-            let vrs = std::slice::from_raw_parts(vr, nvr);
             let mut out = Vec::with_capacity(nvr);
             for &r in vrs {
                 if lookup::<M>(&inst.logger, f, r, VarType::String).is_none() {
@@ -566,15 +584,11 @@ pub unsafe fn set_string<M: Model>(
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, f, Mask::SET, |inst| {
-            if !check_arrays(&inst.logger, f, vr, nvr, value) {
-                return fmi2Status::fmi2Error;
-            }
-            if nvr == 0 {
-                return fmi2Status::fmi2OK;
-            }
+            let vrs = match string_references(&inst.logger, f, vr, nvr, value) {
+                Ok(vrs) => vrs,
+                Err(status) => return status,
+            };
             // SAFETY: non-null (checked) and `nvr` long (FMI contract).
-            let vrs = std::slice::from_raw_parts(vr, nvr);
-            // SAFETY: as above.
             let ptrs = std::slice::from_raw_parts(value, nvr);
             let mut copies = Vec::with_capacity(nvr);
             for (i, (&r, &p)) in vrs.iter().zip(ptrs).enumerate() {

@@ -167,6 +167,47 @@ unsafe fn resolve_snapshot<'a, M: Model>(state: fmi2FMUstate) -> Option<&'a mut 
     (s.tag == type_tag::<M>(SNAPSHOT_MAGIC)).then_some(s)
 }
 
+/// The refusal of a pointer that is not a live FMU state of this model: `{f}: {what} an
+/// FMU state of {model}`.
+fn not_a_state<M: Model>(inst: &Instance<M>, f: &str, what: &str) -> fmi2Status {
+    let model = M::info().model_identifier;
+    fail(&inst.logger, format!("{f}: {what} an FMU state of {model}"))
+}
+
+/// The snapshot behind `state`, or the logged refusal of a NULL or foreign pointer.
+///
+/// # Safety
+/// As [`resolve_snapshot`].
+unsafe fn snapshot_or_refuse<'a, M: Model>(
+    inst: &Instance<M>,
+    f: &str,
+    state: fmi2FMUstate,
+) -> Result<&'a mut Snapshot<M>, fmi2Status> {
+    // SAFETY: forwarded contract.
+    unsafe { resolve_snapshot::<M>(state) }
+        .ok_or_else(|| not_a_state(inst, f, "FMUstate is NULL or not"))
+}
+
+/// Run `body` under the guard of the FMU-state functions, on the `*FMUstate` slot of
+/// those that take one (get, free, deserialize): a NULL slot is refused here.
+///
+/// # Safety
+/// `c` as for every function; `slot` NULL or writable.
+unsafe fn with_state_slot<M: Model>(
+    c: fmi2Component,
+    f: &str,
+    slot: *mut fmi2FMUstate,
+    body: impl FnOnce(&mut Instance<M>, &mut fmi2FMUstate) -> fmi2Status,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_instance::<M>(c, f, Mask::FMU_STATE, |inst| match slot.as_mut() {
+            None => fail(&inst.logger, format!("{f}: FMUstate is NULL")),
+            Some(slot) => body(inst, slot),
+        })
+    }
+}
+
 /// `fmi2GetFMUstate`: a clone of everything; a non-NULL `*FMUstate` is overwritten in
 /// place.
 ///
@@ -179,23 +220,13 @@ pub unsafe fn get_fmu_state<M: Model>(
     let f = "fmi2GetFMUstate";
     // SAFETY: forwarded contract.
     unsafe {
-        with_instance::<M>(c, f, Mask::FMU_STATE, |inst| {
-            if fmu_state.is_null() {
-                return fail(&inst.logger, format!("{f}: FMUstate is NULL"));
-            }
-            let existing = *fmu_state;
-            if existing.is_null() {
-                *fmu_state = Box::into_raw(Box::new(inst.snapshot())).cast();
-            } else if let Some(s) = resolve_snapshot::<M>(existing) {
+        with_state_slot::<M>(c, f, fmu_state, |inst, slot| {
+            if slot.is_null() {
+                *slot = Box::into_raw(Box::new(inst.snapshot())).cast();
+            } else if let Some(s) = resolve_snapshot::<M>(*slot) {
                 *s = inst.snapshot();
             } else {
-                return fail(
-                    &inst.logger,
-                    format!(
-                        "{f}: *FMUstate is neither NULL nor an FMU state of {}",
-                        M::info().model_identifier
-                    ),
-                );
+                return not_a_state(inst, f, "*FMUstate is neither NULL nor");
             }
             fmi2Status::fmi2OK
         })
@@ -211,18 +242,12 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, fmu_state: fmi2FMUstate)
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, f, Mask::FMU_STATE, |inst| {
-            match resolve_snapshot::<M>(fmu_state) {
-                Some(s) => {
+            match snapshot_or_refuse::<M>(inst, f, fmu_state) {
+                Ok(s) => {
                     inst.restore(s);
                     fmi2Status::fmi2OK
                 }
-                None => fail(
-                    &inst.logger,
-                    format!(
-                        "{f}: FMUstate is NULL or not an FMU state of {}",
-                        M::info().model_identifier
-                    ),
-                ),
+                Err(status) => status,
             }
         })
     }
@@ -239,11 +264,8 @@ pub unsafe fn free_fmu_state<M: Model>(
     let f = "fmi2FreeFMUstate";
     // SAFETY: forwarded contract.
     unsafe {
-        with_instance::<M>(c, f, Mask::FMU_STATE, |inst| {
-            if fmu_state.is_null() {
-                return fail(&inst.logger, format!("{f}: FMUstate is NULL"));
-            }
-            let p = *fmu_state;
+        with_state_slot::<M>(c, f, fmu_state, |inst, slot| {
+            let p = *slot;
             if p.is_null() {
                 return fmi2Status::fmi2OK;
             }
@@ -252,16 +274,10 @@ pub unsafe fn free_fmu_state<M: Model>(
                     s.tag = 0;
                     // SAFETY: created by Box::into_raw in this module, freed once (tag cleared).
                     drop(Box::from_raw(p.cast::<Snapshot<M>>()));
-                    *fmu_state = ptr::null_mut();
+                    *slot = ptr::null_mut();
                     fmi2Status::fmi2OK
                 }
-                None => fail(
-                    &inst.logger,
-                    format!(
-                        "{f}: *FMUstate is not an FMU state of {}",
-                        M::info().model_identifier
-                    ),
-                ),
+                None => not_a_state(inst, f, "*FMUstate is not"),
             }
         })
     }
@@ -283,14 +299,9 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
             if size.is_null() {
                 return fail(&inst.logger, format!("{f}: size is NULL"));
             }
-            let Some(s) = resolve_snapshot::<M>(fmu_state) else {
-                return fail(
-                    &inst.logger,
-                    format!(
-                        "{f}: FMUstate is NULL or not an FMU state of {}",
-                        M::info().model_identifier
-                    ),
-                );
+            let s = match snapshot_or_refuse::<M>(inst, f, fmu_state) {
+                Ok(s) => s,
+                Err(status) => return status,
             };
             *size = serialize_snapshot(s, &inst.guid).len();
             fmi2Status::fmi2OK
@@ -312,14 +323,9 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, f, Mask::FMU_STATE, |inst| {
-            let Some(s) = resolve_snapshot::<M>(fmu_state) else {
-                return fail(
-                    &inst.logger,
-                    format!(
-                        "{f}: FMUstate is NULL or not an FMU state of {}",
-                        M::info().model_identifier
-                    ),
-                );
+            let s = match snapshot_or_refuse::<M>(inst, f, fmu_state) {
+                Ok(s) => s,
+                Err(status) => return status,
             };
             if bytes.is_null() {
                 return fail(&inst.logger, format!("{f}: serializedState is NULL"));
@@ -354,10 +360,7 @@ pub unsafe fn de_serialize_fmu_state<M: Model>(
     let f = "fmi2DeSerializeFMUstate";
     // SAFETY: forwarded contract.
     unsafe {
-        with_instance::<M>(c, f, Mask::FMU_STATE, |inst| {
-            if fmu_state.is_null() {
-                return fail(&inst.logger, format!("{f}: FMUstate is NULL"));
-            }
+        with_state_slot::<M>(c, f, fmu_state, |inst, slot| {
             if bytes.is_null() && size > 0 {
                 return fail(
                     &inst.logger,
@@ -371,7 +374,7 @@ pub unsafe fn de_serialize_fmu_state<M: Model>(
             };
             match deserialize_snapshot(inst, data) {
                 Ok(s) => {
-                    *fmu_state = Box::into_raw(Box::new(s)).cast();
+                    *slot = Box::into_raw(Box::new(s)).cast();
                     fmi2Status::fmi2OK
                 }
                 Err(e) => fail(&inst.logger, format!("{f}: {e}")),

@@ -182,26 +182,21 @@ impl ModelInfo {
 
     /// Names of the variables with causality `c`, comma-separated (for messages).
     pub fn names_with(&self, c: Causality) -> String {
-        let names: Vec<&str> = self
-            .variables
-            .iter()
-            .filter(|v| v.causality == c)
-            .map(|v| v.name.as_str())
-            .collect();
-        if names.is_empty() {
-            "none".into()
-        } else {
-            names.join(", ")
-        }
+        self.names_where(|v| v.causality == c)
     }
 
     /// Names of the variables the master can set while running (inputs and tunable
     /// parameters), comma-separated.
     pub fn settable_names(&self) -> String {
+        self.names_where(Variable::settable_while_running)
+    }
+
+    /// Names of the variables `keep` accepts, comma-separated, or "none".
+    fn names_where(&self, keep: impl Fn(&Variable) -> bool) -> String {
         let names: Vec<&str> = self
             .variables
             .iter()
-            .filter(|v| v.settable_while_running())
+            .filter(|v| keep(v))
             .map(|v| v.name.as_str())
             .collect();
         if names.is_empty() {

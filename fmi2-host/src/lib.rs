@@ -24,7 +24,7 @@ pub mod library;
 pub mod logger;
 pub mod raw;
 
-pub use fmi2_types::{Causality, Initial, VarType, Variability, ffi};
+pub use fmi2_types::{Causality, Initial, Value, VarType, Variability, ffi};
 pub use fmu::{Fmu, FmuError, OpenOptions, read_description};
 pub use instance::{CallError, CallResult, Instance, StepStatus};
 pub use logger::{LogRecord, Logger};

@@ -21,6 +21,20 @@ pub enum VarType {
     Enumeration,
 }
 
+/// A value of one of the four access types (what `fmi2Set*` of that type takes), for the
+/// places that set variables generically: system files, the conformance suites.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// fmi2Real.
+    Real(f64),
+    /// fmi2Integer (also enumerations).
+    Integer(i32),
+    /// fmi2Boolean.
+    Boolean(bool),
+    /// fmi2String.
+    String(String),
+}
+
 impl VarType {
     /// Every base type.
     pub const ALL: [VarType; 5] = [

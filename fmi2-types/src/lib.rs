@@ -3,7 +3,7 @@
 //! - [`ffi`]: the C types and function types of `fmi2TypesPlatform.h` and
 //!   `fmi2FunctionTypes.h` (no bindgen, no C headers needed at build time);
 //! - [`enums`]: causality, variability, initial, base type, and the standard's table of
-//!   legal combinations.
+//!   legal combinations, and a [`Value`] of any access type.
 //!
 //! `fmi2-slave` (the export side) and `fmi2-host` (the host side) both use these, so a
 //! signature or an enum value cannot differ between the two.
@@ -14,4 +14,6 @@
 pub mod enums;
 pub mod ffi;
 
-pub use enums::{Causality, Initial, VarType, Variability, illegal_combination, initial_rule};
+pub use enums::{
+    Causality, Initial, Value, VarType, Variability, illegal_combination, initial_rule,
+};

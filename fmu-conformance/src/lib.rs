@@ -295,17 +295,7 @@ pub struct Instance<'a> {
 unsafe impl Send for Instance<'_> {}
 
 /// A value of any FMI type, for the generic setters of the suites.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Value {
-    /// Real.
-    Real(f64),
-    /// Integer.
-    Integer(i32),
-    /// Boolean.
-    Boolean(bool),
-    /// String.
-    String(String),
-}
+pub use fmi2_host::Value;
 
 impl Instance<'_> {
     /// The library.

@@ -60,7 +60,9 @@ pub fn line_col(text: &str, pos: usize) -> (usize, usize) {
     (line, col)
 }
 
-pub(crate) fn render(file: &str, text: &str, p: &Problem) -> String {
+/// A located problem as both cosim and the sweep files show it: `file:line:col: message`,
+/// the source line, a caret under the span.
+pub fn render(file: &str, text: &str, p: &Problem) -> String {
     match &p.loc {
         Loc::Cli(opt) => format!("  {opt}: {}", p.message),
         Loc::Whole => format!("  {file}: {}", p.message),

@@ -170,21 +170,7 @@ impl Validator {
         match self.lookup(sys, text, &loc)? {
             (Err(si), col) => self.signal_col(sys, si, col, &loc),
             (Ok(ci), var) => {
-                if !ok[ci] {
-                    return None;
-                }
-                let c = &sys.components[ci];
-                let Some(vi) = c.info.position(var) else {
-                    self.err(
-                        loc,
-                        format!(
-                            "{} has no variable \"{var}\" (outputs: {})",
-                            c.name,
-                            c.info.names_with(Causality::Output)
-                        ),
-                    );
-                    return None;
-                };
+                let (c, vi) = self.component_var(sys, ok, ci, var, &loc, OUTPUTS)?;
                 let v = &c.info.variables[vi];
                 if v.causality != Causality::Output {
                     self.err(
@@ -220,21 +206,7 @@ impl Validator {
                 None
             }
             (Ok(ci), var) => {
-                if !ok[ci] {
-                    return None;
-                }
-                let c = &sys.components[ci];
-                let Some(vi) = c.info.position(var) else {
-                    self.err(
-                        loc,
-                        format!(
-                            "{} has no variable \"{var}\" (inputs and tunable parameters: {})",
-                            c.name,
-                            c.info.settable_names()
-                        ),
-                    );
-                    return None;
-                };
+                let (c, vi) = self.component_var(sys, ok, ci, var, &loc, SETTABLE)?;
                 let v = &c.info.variables[vi];
                 if !v.settable_while_running() {
                     self.err(
@@ -265,26 +237,41 @@ impl Validator {
         match self.lookup(sys, text, &loc)? {
             (Err(si), col) => self.signal_col(sys, si, col, &loc),
             (Ok(ci), var) => {
-                if !ok[ci] {
-                    return None;
-                }
-                let c = &sys.components[ci];
-                match c.info.position(var) {
-                    Some(vi) => Some(Node::Fmu { comp: ci, var: vi }),
-                    None => {
-                        self.err(
-                            loc,
-                            format!(
-                                "{} has no variable \"{var}\" (outputs: {})",
-                                c.name,
-                                c.info.names_with(Causality::Output)
-                            ),
-                        );
-                        None
-                    }
-                }
+                let (_, vi) = self.component_var(sys, ok, ci, var, &loc, OUTPUTS)?;
+                Some(Node::Fmu { comp: ci, var: vi })
             }
         }
+    }
+
+    /// Component `ci` and the position of its variable `var`; `None` if the component
+    /// already failed (`!ok[ci]`) or has no such variable (a problem naming the variables
+    /// `wanted` describes, the kind a connection end there needs).
+    fn component_var<'s>(
+        &mut self,
+        sys: &'s System,
+        ok: &[bool],
+        ci: usize,
+        var: &str,
+        loc: &Loc,
+        wanted: Wanted,
+    ) -> Option<(&'s Component, usize)> {
+        if !ok[ci] {
+            return None;
+        }
+        let c = &sys.components[ci];
+        let Some(vi) = c.info.position(var) else {
+            let (what, names) = wanted;
+            self.err(
+                loc.clone(),
+                format!(
+                    "{} has no variable \"{var}\" ({what}: {})",
+                    c.name,
+                    names(&c.info)
+                ),
+            );
+            return None;
+        };
+        Some((c, vi))
     }
 
     pub(super) fn real_node(
@@ -301,6 +288,14 @@ impl Validator {
         Some(n)
     }
 }
+
+/// The variables a place in a system file wants, for the message when a name is unknown:
+/// how the message calls them and their names.
+type Wanted = (&'static str, fn(&ModelInfo) -> String);
+/// A connection starts at an output.
+const OUTPUTS: Wanted = ("outputs", |info| info.names_with(Causality::Output));
+/// A connection ends at an input or a tunable parameter.
+const SETTABLE: Wanted = ("inputs and tunable parameters", ModelInfo::settable_names);
 
 pub(super) fn article(word: &str) -> &'static str {
     match word.chars().next() {

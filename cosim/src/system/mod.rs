@@ -42,21 +42,11 @@ mod raw;
 mod single;
 mod validate;
 
-pub use errors::{Loc, Problem, SystemError, line_col};
+pub use errors::{Loc, Problem, SystemError, line_col, render};
 pub use single::{SingleFmu, single_fmu};
 
 /// A value for a variable, typed after the variable.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Value {
-    /// fmi2Real.
-    Real(f64),
-    /// fmi2Integer (also enumerations).
-    Integer(i32),
-    /// fmi2Boolean.
-    Boolean(bool),
-    /// fmi2String.
-    String(String),
-}
+pub use fmi2_host::Value;
 
 /// One FMU instance.
 #[derive(Clone, Debug)]

@@ -120,22 +120,15 @@ impl NamingConvention {
     }
 }
 
-/// `<CoSimulation>` capability flags (all default false).
+/// The attributes `<CoSimulation>` and `<ModelExchange>` share (all flags default false);
+/// each interface derefs to its copy, so `cs.model_identifier` reads as in the XML.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct CoSimulation {
+pub struct Interface {
     /// File name (without extension) of the shared library and prefix of nothing else
     /// (FMI 2.0 binaries export unprefixed `fmi2*` symbols).
     pub model_identifier: String,
     /// Needs the exporting tool at run time.
     pub needs_execution_tool: bool,
-    /// `fmi2DoStep` accepts varying step sizes.
-    pub can_handle_variable_communication_step_size: bool,
-    /// `fmi2SetRealInputDerivatives` is supported.
-    pub can_interpolate_inputs: bool,
-    /// Highest order of `fmi2GetRealOutputDerivatives` (0: not supported).
-    pub max_output_derivative_order: u32,
-    /// `fmi2DoStep` may return `fmi2Pending` (spelled as in the standard).
-    pub can_run_asynchronuously: bool,
     /// Only one instance per process.
     pub can_be_instantiated_only_once_per_process: bool,
     /// Ignores the host's memory callbacks.
@@ -150,27 +143,43 @@ pub struct CoSimulation {
     pub source_files: Vec<String>,
 }
 
-/// `<ModelExchange>` capability flags (all default false).
+/// `<CoSimulation>`: the shared [`Interface`] attributes and the co-simulation flags (all
+/// default false).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct CoSimulation {
+    /// The attributes both interfaces have.
+    pub interface: Interface,
+    /// `fmi2DoStep` accepts varying step sizes.
+    pub can_handle_variable_communication_step_size: bool,
+    /// `fmi2SetRealInputDerivatives` is supported.
+    pub can_interpolate_inputs: bool,
+    /// Highest order of `fmi2GetRealOutputDerivatives` (0: not supported).
+    pub max_output_derivative_order: u32,
+    /// `fmi2DoStep` may return `fmi2Pending` (spelled as in the standard).
+    pub can_run_asynchronuously: bool,
+}
+
+/// `<ModelExchange>`: the shared [`Interface`] attributes and the one Model Exchange flag.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ModelExchange {
-    /// File name (without extension) of the shared library.
-    pub model_identifier: String,
-    /// Needs the exporting tool at run time.
-    pub needs_execution_tool: bool,
+    /// The attributes both interfaces have.
+    pub interface: Interface,
     /// `fmi2CompletedIntegratorStep` need not be called.
     pub completed_integrator_step_not_needed: bool,
-    /// Only one instance per process.
-    pub can_be_instantiated_only_once_per_process: bool,
-    /// Ignores the host's memory callbacks.
-    pub can_not_use_memory_management_functions: bool,
-    /// FMU state get/set/free work.
-    pub can_get_and_set_fmu_state: bool,
-    /// FMU states can be serialized.
-    pub can_serialize_fmu_state: bool,
-    /// `fmi2GetDirectionalDerivative` works.
-    pub provides_directional_derivative: bool,
-    /// `<SourceFiles>` file names.
-    pub source_files: Vec<String>,
+}
+
+impl std::ops::Deref for CoSimulation {
+    type Target = Interface;
+    fn deref(&self) -> &Interface {
+        &self.interface
+    }
+}
+
+impl std::ops::Deref for ModelExchange {
+    type Target = Interface;
+    fn deref(&self) -> &Interface {
+        &self.interface
+    }
 }
 
 /// `<Category>` of `<LogCategories>`.

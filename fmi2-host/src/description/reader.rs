@@ -12,7 +12,8 @@ use super::structure::read_structure;
 use super::types::{SimpleType, read_types, read_units};
 use super::xml::{El, Lines};
 use super::{
-    CoSimulation, DefaultExperiment, LogCategory, ModelDescription, ModelExchange, NamingConvention,
+    CoSimulation, DefaultExperiment, Interface, LogCategory, ModelDescription, ModelExchange,
+    NamingConvention,
 };
 
 pub(crate) fn parse(
@@ -139,38 +140,20 @@ fn read_root(
     let mut warnings = Vec::new();
     let co_simulation = match root.child("CoSimulation")? {
         Some(cs) => Some(CoSimulation {
-            model_identifier: cs.req_name("modelIdentifier")?,
-            needs_execution_tool: cs.bool_or("needsExecutionTool", false)?,
+            interface: interface(cs)?,
             can_handle_variable_communication_step_size: cs
                 .bool_or("canHandleVariableCommunicationStepSize", false)?,
             can_interpolate_inputs: cs.bool_or("canInterpolateInputs", false)?,
             max_output_derivative_order: cs.opt_u32("maxOutputDerivativeOrder")?.unwrap_or(0),
             can_run_asynchronuously: cs.bool_or("canRunAsynchronuously", false)?,
-            can_be_instantiated_only_once_per_process: cs
-                .bool_or("canBeInstantiatedOnlyOncePerProcess", false)?,
-            can_not_use_memory_management_functions: cs
-                .bool_or("canNotUseMemoryManagementFunctions", false)?,
-            can_get_and_set_fmu_state: cs.bool_or("canGetAndSetFMUstate", false)?,
-            can_serialize_fmu_state: cs.bool_or("canSerializeFMUstate", false)?,
-            provides_directional_derivative: cs.bool_or("providesDirectionalDerivative", false)?,
-            source_files: source_files(cs)?,
         }),
         None => None,
     };
     let model_exchange = match root.child("ModelExchange")? {
         Some(me) => Some(ModelExchange {
-            model_identifier: me.req_name("modelIdentifier")?,
-            needs_execution_tool: me.bool_or("needsExecutionTool", false)?,
+            interface: interface(me)?,
             completed_integrator_step_not_needed: me
                 .bool_or("completedIntegratorStepNotNeeded", false)?,
-            can_be_instantiated_only_once_per_process: me
-                .bool_or("canBeInstantiatedOnlyOncePerProcess", false)?,
-            can_not_use_memory_management_functions: me
-                .bool_or("canNotUseMemoryManagementFunctions", false)?,
-            can_get_and_set_fmu_state: me.bool_or("canGetAndSetFMUstate", false)?,
-            can_serialize_fmu_state: me.bool_or("canSerializeFMUstate", false)?,
-            provides_directional_derivative: me.bool_or("providesDirectionalDerivative", false)?,
-            source_files: source_files(me)?,
         }),
         None => None,
     };
@@ -254,6 +237,22 @@ fn read_root(
         model_structure,
         warnings,
         by_name,
+    })
+}
+
+/// The attributes `<CoSimulation>` and `<ModelExchange>` share.
+fn interface(el: El<'_, '_>) -> Result<Interface, DescriptionError> {
+    Ok(Interface {
+        model_identifier: el.req_name("modelIdentifier")?,
+        needs_execution_tool: el.bool_or("needsExecutionTool", false)?,
+        can_be_instantiated_only_once_per_process: el
+            .bool_or("canBeInstantiatedOnlyOncePerProcess", false)?,
+        can_not_use_memory_management_functions: el
+            .bool_or("canNotUseMemoryManagementFunctions", false)?,
+        can_get_and_set_fmu_state: el.bool_or("canGetAndSetFMUstate", false)?,
+        can_serialize_fmu_state: el.bool_or("canSerializeFMUstate", false)?,
+        provides_directional_derivative: el.bool_or("providesDirectionalDerivative", false)?,
+        source_files: source_files(el)?,
     })
 }
 

@@ -80,26 +80,18 @@ impl Instance {
         order: &[fmi2Integer],
         values: &[f64],
     ) -> CallResult {
-        const F: &str = "fmi2SetRealInputDerivatives";
-        self.live(F)?;
-        let f = self
-            .fns
-            .fmi2SetRealInputDerivatives
-            .ok_or(CallError::NotExported(F))?;
-        if order.len() != vr.len() || values.len() != vr.len() {
-            return Err(CallError::Refused(F, "slices differ in length"));
-        }
-        // SAFETY: all arrays hold vr.len() elements.
-        let s = unsafe {
-            f(
-                self.c,
-                vr.as_ptr(),
-                vr.len(),
-                order.as_ptr(),
-                values.as_ptr(),
-            )
-        };
-        self.check(F, s)
+        let f = self.fns.fmi2SetRealInputDerivatives;
+        self.derivatives_call(
+            "fmi2SetRealInputDerivatives",
+            f,
+            vr,
+            order,
+            values.len(),
+            |f, c| {
+                // SAFETY: all arrays hold vr.len() elements (checked); `c` is live.
+                unsafe { f(c, vr.as_ptr(), vr.len(), order.as_ptr(), values.as_ptr()) }
+            },
+        )
     }
 
     /// `fmi2GetRealOutputDerivatives(vr, order, value)`.
@@ -109,26 +101,32 @@ impl Instance {
         order: &[fmi2Integer],
         out: &mut [f64],
     ) -> CallResult {
-        const F: &str = "fmi2GetRealOutputDerivatives";
-        self.live(F)?;
-        let f = self
-            .fns
-            .fmi2GetRealOutputDerivatives
-            .ok_or(CallError::NotExported(F))?;
-        if order.len() != vr.len() || out.len() != vr.len() {
-            return Err(CallError::Refused(F, "slices differ in length"));
+        let f = self.fns.fmi2GetRealOutputDerivatives;
+        let n = out.len();
+        self.derivatives_call("fmi2GetRealOutputDerivatives", f, vr, order, n, |f, c| {
+            // SAFETY: all arrays hold vr.len() elements (checked); `c` is live.
+            unsafe { f(c, vr.as_ptr(), vr.len(), order.as_ptr(), out.as_mut_ptr()) }
+        })
+    }
+
+    /// What both derivative calls check before calling `f` through `call`: the instance
+    /// is live, the function exported, and `order` and the `n` values as long as `vr`.
+    fn derivatives_call<F: Copy>(
+        &mut self,
+        name: &'static str,
+        f: Option<F>,
+        vr: &[fmi2ValueReference],
+        order: &[fmi2Integer],
+        n: usize,
+        call: impl FnOnce(F, fmi2Component) -> fmi2Status,
+    ) -> CallResult {
+        self.live(name)?;
+        let f = f.ok_or(CallError::NotExported(name))?;
+        if order.len() != vr.len() || n != vr.len() {
+            return Err(CallError::Refused(name, "slices differ in length"));
         }
-        // SAFETY: all arrays hold vr.len() elements.
-        let s = unsafe {
-            f(
-                self.c,
-                vr.as_ptr(),
-                vr.len(),
-                order.as_ptr(),
-                out.as_mut_ptr(),
-            )
-        };
-        self.check(F, s)
+        let s = call(f, self.c);
+        self.check(name, s)
     }
 
     /// One `fmi2Get*Status(kind, &value)` call: `init` is the value before the FMU writes.

@@ -14,9 +14,10 @@ use crate::library::owned;
 #[derive(Debug)]
 pub struct FmuState(pub(crate) fmi2FMUstate);
 
-/// Check that a value-reference slice and a value slice have the same length.
+/// Check that a value-reference slice and a value slice have the same length (both
+/// instance kinds refuse a mismatch before any call).
 #[inline]
-fn same_len(f: &'static str, a: usize, b: usize) -> CallResult<()> {
+pub(crate) fn same_len(f: &'static str, a: usize, b: usize) -> CallResult<()> {
     if a == b {
         Ok(())
     } else {

@@ -219,21 +219,24 @@ impl Instance {
     /// Turn a status into a result; remember fmi2Fatal.
     #[inline]
     fn check(&mut self, f: &'static str, s: fmi2Status) -> CallResult {
-        match s {
-            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(s),
-            fmi2Status::fmi2Discard => Err(CallError::Discard(f)),
-            fmi2Status::fmi2Error => Err(CallError::Error(f)),
-            fmi2Status::fmi2Fatal => {
-                self.fatal = true;
-                Err(CallError::Fatal(f))
-            }
-            fmi2Status::fmi2Pending => Err(CallError::Pending(f)),
-            other => {
-                // An undefined status: nothing about the instance can be trusted.
-                self.fatal = true;
-                Err(CallError::Invalid(f, other.0))
-            }
-        }
+        let (result, fatal) = status_result(f, s);
+        self.fatal |= fatal;
+        result
+    }
+}
+
+/// How both instance kinds (in process and isolated) read a status: the result of call
+/// `f`, and whether the instance must never be called again (fmi2Fatal, or a status
+/// FMI 2.0 does not define, after which nothing about it can be trusted).
+#[inline]
+pub(crate) fn status_result(f: &'static str, s: fmi2Status) -> (CallResult, bool) {
+    match s {
+        fmi2Status::fmi2OK | fmi2Status::fmi2Warning => (Ok(s), false),
+        fmi2Status::fmi2Discard => (Err(CallError::Discard(f)), false),
+        fmi2Status::fmi2Error => (Err(CallError::Error(f)), false),
+        fmi2Status::fmi2Fatal => (Err(CallError::Fatal(f)), true),
+        fmi2Status::fmi2Pending => (Err(CallError::Pending(f)), false),
+        other => (Err(CallError::Invalid(f, other.0)), true),
     }
 }
 

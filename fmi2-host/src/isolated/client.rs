@@ -12,7 +12,8 @@ use super::Death;
 use super::wire::{self, Fields, Frame};
 use crate::archive::ArchiveLimits;
 use crate::instance::co_simulation::StatusKind;
-use crate::instance::{CallError, CallResult, StepStatus};
+use crate::instance::common::same_len;
+use crate::instance::{CallError, CallResult, StepStatus, status_result};
 use crate::logger::{LogRecord, Logger};
 
 /// Why no isolated instance was made.
@@ -268,20 +269,9 @@ impl Instance {
 
     /// Turn a status into a result, as [`crate::Instance`] does; remember fmi2Fatal.
     fn check(&mut self, f: &'static str, s: fmi2Status) -> CallResult {
-        match s {
-            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(s),
-            fmi2Status::fmi2Discard => Err(CallError::Discard(f)),
-            fmi2Status::fmi2Error => Err(CallError::Error(f)),
-            fmi2Status::fmi2Fatal => {
-                self.fatal = true;
-                Err(CallError::Fatal(f))
-            }
-            fmi2Status::fmi2Pending => Err(CallError::Pending(f)),
-            other => {
-                self.fatal = true;
-                Err(CallError::Invalid(f, other.0))
-            }
-        }
+        let (result, fatal) = status_result(f, s);
+        self.fatal |= fatal;
+        result
     }
 
     fn simple(&mut self, op: u8, f: &'static str) -> CallResult {
@@ -367,19 +357,8 @@ impl Instance {
     }
 }
 
-fn same_len(f: &'static str, a: usize, b: usize) -> CallResult<()> {
-    if a == b {
-        Ok(())
-    } else {
-        Err(CallError::Refused(
-            f,
-            "value references and values differ in length",
-        ))
-    }
-}
-
 macro_rules! get_num {
-    ($(#[$doc:meta])* $name:ident, $op:expr, $cname:literal, $t:ty, $read:ident) => {
+    ($($(#[$doc:meta])* $name:ident, $op:expr, $cname:literal, $t:ty, $read:ident;)*) => {$(
         $(#[$doc])*
         pub fn $name(&mut self, vr: &[u32], out: &mut [$t]) -> CallResult {
             const F: &str = $cname;
@@ -400,11 +379,11 @@ macro_rules! get_num {
             }
             Ok(st)
         }
-    };
+    )*};
 }
 
 macro_rules! set_num {
-    ($(#[$doc:meta])* $name:ident, $op:expr, $cname:literal, $t:ty, $write:ident) => {
+    ($($(#[$doc:meta])* $name:ident, $op:expr, $cname:literal, $t:ty, $write:ident;)*) => {$(
         $(#[$doc])*
         pub fn $name(&mut self, vr: &[u32], values: &[$t]) -> CallResult {
             const F: &str = $cname;
@@ -416,34 +395,26 @@ macro_rules! set_num {
             self.roundtrip(F)?;
             self.outcome(F).map(|(s, _)| s)
         }
-    };
+    )*};
 }
 
 impl Instance {
-    get_num!(
+    get_num! {
         /// `fmi2GetReal` into `out` (as long as `vr`).
-        get_real, wire::OP_GET_REAL, "fmi2GetReal", f64, f64
-    );
-    get_num!(
+        get_real, wire::OP_GET_REAL, "fmi2GetReal", f64, f64;
         /// `fmi2GetInteger` into `out`.
-        get_integer, wire::OP_GET_INTEGER, "fmi2GetInteger", i32, i32
-    );
-    get_num!(
+        get_integer, wire::OP_GET_INTEGER, "fmi2GetInteger", i32, i32;
         /// `fmi2GetBoolean` into `out` (0 false, anything else true).
-        get_boolean, wire::OP_GET_BOOLEAN, "fmi2GetBoolean", i32, i32
-    );
-    set_num!(
+        get_boolean, wire::OP_GET_BOOLEAN, "fmi2GetBoolean", i32, i32;
+    }
+    set_num! {
         /// `fmi2SetReal`.
-        set_real, wire::OP_SET_REAL, "fmi2SetReal", f64, f64
-    );
-    set_num!(
+        set_real, wire::OP_SET_REAL, "fmi2SetReal", f64, f64;
         /// `fmi2SetInteger`.
-        set_integer, wire::OP_SET_INTEGER, "fmi2SetInteger", i32, i32
-    );
-    set_num!(
+        set_integer, wire::OP_SET_INTEGER, "fmi2SetInteger", i32, i32;
         /// `fmi2SetBoolean` (pass 0 or 1).
-        set_boolean, wire::OP_SET_BOOLEAN, "fmi2SetBoolean", i32, i32
-    );
+        set_boolean, wire::OP_SET_BOOLEAN, "fmi2SetBoolean", i32, i32;
+    }
 
     /// `fmi2GetString` into `out` (buffers reused).
     pub fn get_string(&mut self, vr: &[u32], out: &mut [String]) -> CallResult {

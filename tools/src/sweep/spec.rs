@@ -33,11 +33,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use cosim::model::{ModelInfo, VarType};
-use cosim::system::{self, Loc, Overrides, Problem, Source, System, SystemError, Value};
+use cosim::system::{self, Loc, Overrides, Problem, Source, System, SystemError, Value, render};
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::validate::{V, loc, positive, render};
+use super::validate::{V, loc, positive};
 
 /// A swept parameter: `Component.parameter` of the base system.
 #[derive(Clone, Debug, PartialEq)]

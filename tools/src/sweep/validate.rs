@@ -3,32 +3,10 @@
 //! rendered like cosim's.
 
 use cosim::model::{ModelInfo, VarType};
-use cosim::system::{Loc, Problem, System, Value, line_col};
+use cosim::system::{Loc, Problem, System, Value};
 use toml::Spanned;
 
 use super::spec::{Distribution, Param};
-
-/// Renders a located problem like cosim does: `file:line:col: message`, the line, a caret.
-pub(super) fn render(file: &str, text: &str, p: &Problem) -> String {
-    match &p.loc {
-        Loc::Cli(opt) => format!("  {opt}: {}", p.message),
-        Loc::Whole => format!("  {file}: {}", p.message),
-        Loc::File(span) => {
-            let (line, col) = line_col(text, span.start);
-            let src = text.lines().nth(line - 1).unwrap_or("");
-            let width = text[span.start.min(text.len())..span.end.min(text.len())]
-                .lines()
-                .next()
-                .map_or(1, |l| l.chars().count().max(1));
-            format!(
-                "  {file}:{line}:{col}: {}\n   {line:>4} | {src}\n        | {}{}",
-                p.message,
-                " ".repeat(col - 1),
-                "^".repeat(width)
-            )
-        }
-    }
-}
 
 /// x > 0 (false for NaN).
 pub(super) fn positive(x: f64) -> bool {

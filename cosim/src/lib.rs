@@ -13,6 +13,9 @@
 //! - [`cli`]: the `run` command (also used by the project's tooling); [`logging`]: the
 //!   process logger.
 
+// No FFI of its own: every FMI call goes through fmi2_host's safe API.
+#![forbid(unsafe_code)]
+
 pub mod chart;
 pub mod cli;
 pub mod component;

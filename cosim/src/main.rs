@@ -1,6 +1,9 @@
 //! `cosim`: run FMI 2.0 co-simulation FMUs — a system of them from a TOML file, or one
 //! FMU with an input file — and describe an FMU.
 
+// No FFI of its own: every FMI call goes through fmi2_host's safe API.
+#![forbid(unsafe_code)]
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 

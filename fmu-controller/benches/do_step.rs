@@ -7,11 +7,15 @@
 //! Only the FMU calls are timed (`iter_custom`, one `Instant` pair per step, ~25 ns of
 //! the figure); the plant math in between is not.
 
+#[macro_use]
+#[path = "../../bench/short_criterion.rs"]
+mod short_criterion;
+
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::Criterion;
 use fmi2_slave::Model;
 use fmi2_testkit::slave::{Fns, Slave};
 use fmi2_testkit::{Fmi2Library, Recorder};
@@ -228,16 +232,4 @@ mod armplant_vr {
     pub const Y2: u32 = 5;
 }
 
-fn config() -> Criterion {
-    Criterion::default()
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3))
-        .sample_size(50)
-}
-
-criterion_group! {
-    name = benches;
-    config = config();
-    targets = do_step, cosim_step
-}
-criterion_main!(benches);
+short_criterion_main!(do_step, cosim_step);

@@ -3,11 +3,14 @@
 //! layer's share), and the per-step value exchange of a master: `fmi2SetReal` of the two
 //! inputs, `fmi2GetReal` of the two outputs.
 
+#[macro_use]
+#[path = "../../bench/short_criterion.rs"]
+mod short_criterion;
+
 use std::hint::black_box;
-use std::time::Duration;
 
 use armplant::{ArmPlant, vr};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::Criterion;
 use fmi2_slave::Model;
 use fmi2_testkit::Recorder;
 use fmi2_testkit::slave::Slave;
@@ -54,16 +57,4 @@ fn do_step(c: &mut Criterion) {
     g.finish();
 }
 
-fn config() -> Criterion {
-    Criterion::default()
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2))
-        .sample_size(50)
-}
-
-criterion_group! {
-    name = benches;
-    config = config();
-    targets = do_step
-}
-criterion_main!(benches);
+short_criterion_main!(do_step);

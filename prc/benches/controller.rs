@@ -14,13 +14,16 @@
 //! Each iteration is one step of a recorded closed loop, replayed from its start (the
 //! loop is deterministic, so the constrained replay hits the limits exactly as recorded).
 
+#[macro_use]
+#[path = "../../bench/short_criterion.rs"]
+mod short_criterion;
+
 mod common;
 
 use common::{DenseController, NaiveController, Recording, Replay};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::Criterion;
 use prc::controller::{Controller, ControllerConfig, ControllerState};
 use std::hint::black_box;
-use std::time::Duration;
 
 fn fast(c: &mut Criterion, group: &str, ctrl: &mut Controller, rec: &Recording) -> Replay {
     let start = ctrl.state();
@@ -173,16 +176,4 @@ fn robust_k40(c: &mut Criterion) {
     dense(c, "controller_step/robust_k40", &mut ctrl, rec);
 }
 
-fn config() -> Criterion {
-    Criterion::default()
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3))
-        .sample_size(50)
-}
-
-criterion_group! {
-    name = benches;
-    config = config();
-    targets = unconstrained_k2, constrained, robust_k40
-}
-criterion_main!(benches);
+short_criterion_main!(unconstrained_k2, constrained, robust_k40);

@@ -3,14 +3,17 @@
 //! (modal, K = 40, harmonic weighting): each iteration is one step of a recorded nominal
 //! closed loop, replayed from its start. The state count (ẑ) is printed per case.
 
+#[macro_use]
+#[path = "../../bench/short_criterion.rs"]
+mod short_criterion;
+
 mod common;
 
 use common::Replay;
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::Criterion;
 use prc::controller::ControllerConfig;
 use prc::observer::ObserverForm;
 use std::hint::black_box;
-use std::time::Duration;
 
 fn observers(c: &mut Criterion) {
     for (name, base) in [
@@ -53,16 +56,4 @@ fn observers(c: &mut Criterion) {
     }
 }
 
-fn config() -> Criterion {
-    Criterion::default()
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3))
-        .sample_size(50)
-}
-
-criterion_group! {
-    name = benches;
-    config = config();
-    targets = observers
-}
-criterion_main!(benches);
+short_criterion_main!(observers);

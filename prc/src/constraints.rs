@@ -572,14 +572,7 @@ impl ConstrainedMpc {
             }
         };
 
-        let mut mu_pred = DMatrix::zeros(nc * m, im.dim());
-        let mut cd_ad = im.cd.clone();
-        for i in 0..nc {
-            mu_pred
-                .view_mut((i * m, 0), (m, im.dim()))
-                .copy_from(&cd_ad);
-            cd_ad = &cd_ad * &im.ad;
-        }
+        let mu_pred = im.disturbance_prediction(nc);
 
         let p_csc = upper_csc(&p_mat);
         let a_csc = dense_csc(&a);

@@ -185,6 +185,20 @@ impl InternalModel {
         self.gamma() * self.m
     }
 
+    /// The map from ξ(k) to the predicted disturbance µ(k + i) = Cd·Adⁱ·ξ(k) over `moves`
+    /// moves, stacked: block row i is Cd·Adⁱ (moves·m × γ·m). The constrained move limits
+    /// u = ũ − µ on every move, so it needs µ ahead.
+    pub fn disturbance_prediction(&self, moves: usize) -> DMatrix<f64> {
+        let (m, dim) = (self.cd.nrows(), self.dim());
+        let mut map = DMatrix::zeros(moves * m, dim);
+        let mut cd_ad = self.cd.clone();
+        for i in 0..moves {
+            map.view_mut((i * m, 0), (m, dim)).copy_from(&cd_ad);
+            cd_ad = &cd_ad * &self.ad;
+        }
+        map
+    }
+
     /// ξ* of the at-rest start (TRAJECTORY.md "Initial condition"): Cd ξ* = −u* and
     /// Ad ξ* = ξ*, so the estimated disturbance is a constant −u* that the MPC
     /// compensates exactly with u = ũ − µ̂ = u*. Companion: every block is −u*; modal:

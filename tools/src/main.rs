@@ -2,6 +2,9 @@
 //! FMUs and runs the default demo; also the study, the design analysis, and `run`/`info`
 //! of the general master with this project's default system.
 
+// No FFI: FMUs are run through cosim, which calls fmi2_host's safe API.
+#![forbid(unsafe_code)]
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

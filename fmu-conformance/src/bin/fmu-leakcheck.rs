@@ -3,6 +3,9 @@
 //! states, reset, refused calls that log, an instance freed in state Error). Exits
 //! non-zero if any call misbehaves; valgrind reports the leaks.
 
+// The raw calls are in the fmu_conformance library; this driver needs none.
+#![forbid(unsafe_code)]
+
 use std::process::ExitCode;
 
 use fmu_conformance::*;

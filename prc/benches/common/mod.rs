@@ -167,33 +167,21 @@ pub struct NaiveController {
 pub struct NaiveQp {
     pub hessian: DMatrix<f64>,
     pub f_map: DMatrix<f64>,
-    pub u_min: Vec<f64>,
-    pub u_max: Vec<f64>,
-    pub all_moves: bool,
+    /// The controller's amplitude limits (u_min, u_max, all_moves; the rest unused).
+    pub limits: Limits,
     pub mu_pred: DMatrix<f64>,
 }
 
 impl NaiveController {
     pub fn from(c: &Controller) -> Self {
-        let (n, m) = c.dims();
+        let (n, _) = c.dims();
         let qp = c.constraints().map(|_| {
             let lim = &c.config().limits;
-            let im = c.internal_model();
-            let nc = c.config().nc;
-            let mut mu_pred = DMatrix::zeros(nc * m, im.dim());
-            let mut cd_ad = im.cd.clone();
-            for i in 0..nc {
-                mu_pred
-                    .view_mut((i * m, 0), (m, im.dim()))
-                    .copy_from(&cd_ad);
-                cd_ad = &cd_ad * &im.ad;
-            }
+            let mu_pred = c.internal_model().disturbance_prediction(c.config().nc);
             NaiveQp {
                 hessian: c.mpc().hessian.clone(),
                 f_map: c.mpc().phi_t_q_fx.clone(),
-                u_min: lim.u_min.clone(),
-                u_max: lim.u_max.clone(),
-                all_moves: lim.all_moves,
+                limits: lim.clone(),
                 mu_pred,
             }
         });
@@ -240,17 +228,17 @@ impl NaiveQp {
         let m = mu.len();
         let npar = self.hessian.nrows();
         let mu_all = &self.mu_pred * xi;
-        let moves = if self.all_moves { npar / m } else { 1 };
+        let moves = if self.limits.all_moves { npar / m } else { 1 };
         let mut a_rows: Vec<(usize, f64)> = Vec::new();
         let mut b = Vec::new();
         for i in 0..moves {
             for ch in 0..m {
                 let k = i * m + ch;
-                if let Some(&hi) = self.u_max.get(ch) {
+                if let Some(&hi) = self.limits.u_max.get(ch) {
                     a_rows.push((k, 1.0));
                     b.push(hi + mu_all[k]);
                 }
-                if let Some(&lo) = self.u_min.get(ch) {
+                if let Some(&lo) = self.limits.u_min.get(ch) {
                     a_rows.push((k, -1.0));
                     b.push(-(lo + mu_all[k]));
                 }

@@ -15,7 +15,6 @@
 //! fmi2Error or fmi2Fatal stops the run; the outcome then carries the error (with the
 //! FMU's own logged message and the time) and every row recorded until then.
 
-use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -32,6 +31,10 @@ use crate::recording::{Column, Recording};
 use crate::signal::{self, Values};
 use crate::stream::{Kind, Streamer};
 use crate::system::{Node, Period, System, Value};
+
+mod plan;
+
+use plan::{Level, Rec, RecSource, Slots};
 
 /// How to run.
 #[derive(Clone, Debug, Default)]
@@ -82,66 +85,6 @@ struct Comp {
     /// Left initialization mode: before that FMI 2.0 allows fmi2FreeInstance (and
     /// fmi2Reset) but not fmi2Terminate, e.g. when another component failed to initialize.
     initialized: bool,
-}
-
-/// Slot storage, one vector per access type.
-#[derive(Default)]
-struct Slots {
-    r: Vec<f64>,
-    i: Vec<i32>,
-    b: Vec<i32>,
-    s: Vec<String>,
-}
-
-/// A batched get from one component into contiguous slots of one type.
-struct Get {
-    comp: usize,
-    ty: VarType,
-    vrs: Vec<u32>,
-    first: usize,
-}
-
-/// One signal column copied into a slot.
-struct SigGet {
-    sig: usize,
-    col: usize,
-    slot: usize,
-    interp: signal::Interpolation,
-}
-
-/// A batched set of one component's inputs of one type from slots.
-struct Set {
-    comp: usize,
-    ty: VarType,
-    vrs: Vec<u32>,
-    slots: Vec<usize>,
-    buf_r: Vec<f64>,
-    buf_i: Vec<i32>,
-    buf_s: Vec<String>,
-}
-
-struct Level {
-    gets: Vec<Get>,
-    sig_gets: Vec<SigGet>,
-    sets: Vec<Set>,
-}
-
-/// Where a recorded column comes from.
-enum RecSource {
-    /// A slot of the exchange (the value was just read for a connection).
-    Slot(VarType, usize),
-    /// A batched read (`Rec`), position `i` of its buffer.
-    Read(usize, usize),
-}
-
-/// A batched read of recorded variables of one component that are no connection source.
-struct Rec {
-    comp: usize,
-    ty: VarType,
-    vrs: Vec<u32>,
-    buf_r: Vec<f64>,
-    buf_i: Vec<i32>,
-    buf_s: Vec<String>,
 }
 
 /// Why a call failed.
@@ -274,193 +217,7 @@ enum Stop {
     Interrupted(usize, f64),
 }
 
-const TYPES: [VarType; 4] = [
-    VarType::Real,
-    VarType::Integer,
-    VarType::Boolean,
-    VarType::String,
-];
-
-fn bufs(ty: VarType, n: usize) -> (Vec<f64>, Vec<i32>, Vec<String>) {
-    match ty {
-        VarType::Real => (vec![0.0; n], Vec::new(), Vec::new()),
-        VarType::String => (Vec::new(), Vec::new(), vec![String::new(); n]),
-        _ => (Vec::new(), vec![0; n], Vec::new()),
-    }
-}
-
 impl<'s> Machine<'s> {
-    fn new(sys: &'s System, comps: Vec<Comp>, streamer: Option<Streamer>) -> Machine<'s> {
-        let vr_of = |n: Node| match n {
-            Node::Fmu { comp, var } => sys.components[comp].info.variables[var].vr,
-            Node::Signal { .. } => unreachable!("signals have no value reference"),
-        };
-        let access = |n: Node| sys.node_type(n).access();
-        // Slots: one per connection source, contiguous per (level, component, type).
-        let mut slot_of: HashMap<Node, usize> = HashMap::new();
-        let mut count = [0usize; 4];
-        let counter = |ty: VarType| match ty {
-            VarType::Real => 0,
-            VarType::Integer | VarType::Enumeration => 1,
-            VarType::Boolean => 2,
-            VarType::String => 3,
-        };
-        let mut levels = Vec::new();
-        for lv in &sys.schedule.levels {
-            let mut gets: Vec<Get> = Vec::new();
-            let mut sig_gets: Vec<SigGet> = Vec::new();
-            for ci in 0..sys.components.len() {
-                for ty in TYPES {
-                    let nodes: Vec<Node> = lv
-                        .gets
-                        .iter()
-                        .copied()
-                        .filter(|n| {
-                            matches!(n, Node::Fmu { comp, .. } if *comp == ci) && access(*n) == ty
-                        })
-                        .collect();
-                    if nodes.is_empty() {
-                        continue;
-                    }
-                    let k = counter(ty);
-                    let first = count[k];
-                    let mut vrs = Vec::new();
-                    for n in nodes {
-                        slot_of.insert(n, count[k]);
-                        count[k] += 1;
-                        vrs.push(vr_of(n));
-                    }
-                    gets.push(Get {
-                        comp: ci,
-                        ty,
-                        vrs,
-                        first,
-                    });
-                }
-            }
-            for n in &lv.gets {
-                if let Node::Signal { sig, col } = *n {
-                    let k = counter(access(*n));
-                    slot_of.insert(*n, count[k]);
-                    sig_gets.push(SigGet {
-                        sig,
-                        col,
-                        slot: count[k],
-                        interp: sys.signals[sig].interpolation_of(col, sys, sig),
-                    });
-                    count[k] += 1;
-                }
-            }
-            let mut sets: Vec<Set> = Vec::new();
-            for ci in 0..sys.components.len() {
-                for ty in TYPES {
-                    let conns: Vec<_> = lv
-                        .sets
-                        .iter()
-                        .map(|&i| &sys.connections[i])
-                        .filter(|c| {
-                            c.to_comp == ci
-                                && sys.components[ci].info.variables[c.to_var].ty.access() == ty
-                        })
-                        .collect();
-                    if conns.is_empty() {
-                        continue;
-                    }
-                    let vrs: Vec<u32> = conns
-                        .iter()
-                        .map(|c| sys.components[ci].info.variables[c.to_var].vr)
-                        .collect();
-                    let slots: Vec<usize> = conns.iter().map(|c| slot_of[&c.from]).collect();
-                    let (buf_r, buf_i, buf_s) = bufs(ty, vrs.len());
-                    sets.push(Set {
-                        comp: ci,
-                        ty,
-                        vrs,
-                        slots,
-                        buf_r,
-                        buf_i,
-                        buf_s,
-                    });
-                }
-            }
-            levels.push(Level {
-                gets,
-                sig_gets,
-                sets,
-            });
-        }
-
-        // Recording: from the exchange's slots where the value was read anyway, else
-        // batched per component and type.
-        let rows = sys.n_steps + 1;
-        let mut recs: Vec<Rec> = Vec::new();
-        let mut rec_sources = Vec::new();
-        let mut rec_sigs = Vec::new();
-        for (k, n) in sys.record.iter().enumerate() {
-            match *n {
-                Node::Signal { sig, col } => rec_sigs.push((
-                    k,
-                    sig,
-                    col,
-                    sys.signals[sig].interpolation_of(col, sys, sig),
-                )),
-                Node::Fmu { comp, .. } => {
-                    let ty = access(*n);
-                    if let Some(&slot) = slot_of.get(n) {
-                        rec_sources.push((k, RecSource::Slot(ty, slot)));
-                        continue;
-                    }
-                    let r = match recs.iter().position(|r| r.comp == comp && r.ty == ty) {
-                        Some(r) => r,
-                        None => {
-                            recs.push(Rec {
-                                comp,
-                                ty,
-                                vrs: Vec::new(),
-                                buf_r: Vec::new(),
-                                buf_i: Vec::new(),
-                                buf_s: Vec::new(),
-                            });
-                            recs.len() - 1
-                        }
-                    };
-                    recs[r].vrs.push(vr_of(*n));
-                    rec_sources.push((k, RecSource::Read(r, recs[r].vrs.len() - 1)));
-                }
-            }
-        }
-        for r in &mut recs {
-            (r.buf_r, r.buf_i, r.buf_s) = bufs(r.ty, r.vrs.len());
-        }
-        let columns = sys
-            .record
-            .iter()
-            .map(|n| Column::with_rows(sys.node_type(*n), rows))
-            .collect();
-        let recording = Recording {
-            names: sys.record.iter().map(|n| sys.node_name(*n)).collect(),
-            time: (0..rows).map(|k| sys.time(k)).collect(),
-            columns,
-        };
-        Machine {
-            sys,
-            comps,
-            levels,
-            slots: Slots {
-                r: vec![0.0; count[0]],
-                i: vec![0; count[1]],
-                b: vec![0; count[2]],
-                s: vec![String::new(); count[3]],
-            },
-            cursors: vec![signal::Cursor::default(); sys.signals.len()],
-            recs,
-            rec_sources,
-            rec_sigs,
-            recording,
-            streamer,
-        }
-    }
-
     fn initialize(&mut self) -> Step<()> {
         let sys = self.sys;
         for (ci, c) in sys.components.iter().enumerate() {

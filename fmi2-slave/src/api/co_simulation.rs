@@ -121,6 +121,9 @@ fn kind_name(kind: fmi2StatusKind) -> String {
     }
 }
 
+/// The one status kind a query defines, with how its value is read from the instance.
+type KnownStatus<M, T> = Option<(fmi2StatusKind, fn(&Instance<M>) -> T)>;
+
 /// The shared body of the five status queries: the guard and the NULL check, then the
 /// one kind the query defines (`known`: the kind and how its value is read from the
 /// instance) or the refusal, `{kind} {why}`.
@@ -132,7 +135,7 @@ unsafe fn status_query<M: Model, T>(
     f: &str,
     kind: fmi2StatusKind,
     value: *mut T,
-    known: Option<(fmi2StatusKind, fn(&Instance<M>) -> T)>,
+    known: KnownStatus<M, T>,
     why: &str,
 ) -> fmi2Status {
     // SAFETY: forwarded contract.

@@ -160,6 +160,7 @@ impl Validator {
         }
     }
 
+    /// The start of a connection: a signal column, or an output of a component.
     pub(super) fn source(
         &mut self,
         sys: &System,
@@ -167,27 +168,25 @@ impl Validator {
         text: &str,
         loc: Loc,
     ) -> Option<Node> {
-        match self.lookup(sys, text, &loc)? {
-            (Err(si), col) => self.signal_col(sys, si, col, &loc),
-            (Ok(ci), var) => {
-                let (c, vi) = self.component_var(sys, ok, ci, var, &loc, OUTPUTS)?;
-                let v = &c.info.variables[vi];
-                if v.causality != Causality::Output {
-                    self.err(
-                        loc,
-                        format!(
-                            "{text} is {} {}: a connection must start at an output (outputs of {}: {})",
-                            article(&v.causality.to_string()),
-                            v.causality,
-                            c.name,
-                            c.info.names_with(Causality::Output)
-                        ),
-                    );
-                    return None;
-                }
-                Some(Node::Fmu { comp: ci, var: vi })
+        let n = self.any_node(sys, ok, text, loc.clone())?;
+        if let Node::Fmu { comp, var } = n {
+            let c = &sys.components[comp];
+            let v = &c.info.variables[var];
+            if v.causality != Causality::Output {
+                self.err(
+                    loc,
+                    format!(
+                        "{text} is {} {}: a connection must start at an output (outputs of {}: {})",
+                        article(&v.causality.to_string()),
+                        v.causality,
+                        c.name,
+                        c.info.names_with(Causality::Output)
+                    ),
+                );
+                return None;
             }
         }
+        Some(n)
     }
 
     pub(super) fn destination(

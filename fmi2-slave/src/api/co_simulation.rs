@@ -1,6 +1,6 @@
 //! The co-simulation functions of FMI 2.0 (§4.2): the step and the status queries.
 
-use super::{Instance, fail, non_finite_output, with_instance};
+use super::{fail, non_finite_output, with_instance};
 use crate::ffi::*;
 use crate::fsm::{Mask, State};
 use crate::variables::{Causality, VarType};
@@ -122,7 +122,7 @@ fn kind_name(kind: fmi2StatusKind) -> String {
 }
 
 /// The one status kind a query defines, with how its value is read from the instance.
-type KnownStatus<M, T> = Option<(fmi2StatusKind, fn(&Instance<M>) -> T)>;
+type KnownStatus<M, T> = Option<(fmi2StatusKind, fn(&super::Instance<M>) -> T)>;
 
 /// The shared body of the five status queries: the guard and the NULL check, then the
 /// one kind the query defines (`known`: the kind and how its value is read from the
@@ -180,13 +180,10 @@ pub unsafe fn get_real_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    let time = (
-        FMI2_LAST_SUCCESSFUL_TIME,
-        (|inst| inst.time) as fn(&Instance<M>) -> f64,
-    );
+    let time: KnownStatus<M, f64> = Some((FMI2_LAST_SUCCESSFUL_TIME, |inst| inst.time));
     let why = "is not a Real status (only fmi2LastSuccessfulTime)";
     // SAFETY: forwarded contract.
-    unsafe { status_query(c, "fmi2GetRealStatus", kind, value, Some(time), why) }
+    unsafe { status_query(c, "fmi2GetRealStatus", kind, value, time, why) }
 }
 
 /// `fmi2GetIntegerStatus`: FMI 2.0 defines no Integer status.
@@ -212,13 +209,10 @@ pub unsafe fn get_boolean_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    let never = (
-        FMI2_TERMINATED,
-        (|_| FMI2_FALSE) as fn(&Instance<M>) -> fmi2Boolean,
-    );
+    let never: KnownStatus<M, fmi2Boolean> = Some((FMI2_TERMINATED, |_| FMI2_FALSE));
     let why = "is not a Boolean status (only fmi2Terminated)";
     // SAFETY: forwarded contract.
-    unsafe { status_query(c, "fmi2GetBooleanStatus", kind, value, Some(never), why) }
+    unsafe { status_query(c, "fmi2GetBooleanStatus", kind, value, never, why) }
 }
 
 /// `fmi2GetStringStatus`: `fmi2PendingStatus` is defined only while a step is pending.

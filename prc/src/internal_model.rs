@@ -231,6 +231,27 @@ mod tests {
     }
 
     #[test]
+    fn the_predicted_disturbance_repeats_every_period() {
+        // Every mode of D(z⁻¹) is a harmonic of the period N, so Adᴺ = I and the predicted
+        // µ(k + i) = Cd Adⁱ ξ(k) is N-periodic in i; the first block is Cd itself.
+        let (n, m) = (10, 2);
+        for form in [InternalModelForm::Companion, InternalModelForm::Modal] {
+            let im = InternalModel::new(form, 2, n, m).unwrap();
+            let map = im.disturbance_prediction(n + 3);
+            assert_eq!(map.shape(), ((n + 3) * m, im.dim()));
+            assert_eq!(map.rows(0, m), im.cd.rows(0, m));
+            for i in 0..3 {
+                let d = (map.rows(i * m, m) - map.rows((i + n) * m, m)).abs().max();
+                assert!(
+                    d < 1e-9,
+                    "{form:?}: block {i} and {} differ by {d:e}",
+                    i + n
+                );
+            }
+        }
+    }
+
+    #[test]
     fn d_coefficients_of_paper_eq_24() {
         // K = 1: (1 − z⁻¹)(1 − 2c z⁻¹ + z⁻²) = 1 − (1+2c) z⁻¹ + (1+2c) z⁻² − z⁻³.
         let c = (2.0 * std::f64::consts::PI / 400.0).cos();

@@ -1,4 +1,4 @@
-//! `cosim analyze`: the design analysis of [`prc::analysis`] for any parameter set of the
+//! `prc-fmu analyze`: the design analysis of [`prc::analysis`] for any parameter set of the
 //! PrcController FMU against the arm plant, optionally perturbed like the ArmPlant FMU
 //! (`gain1`, `gain2`, `dead_time`): closed-loop eigenvalues and spectral radius, σ_max and
 //! σ_min of S and T over frequency, the notch depth of S at the embedded harmonics,
@@ -194,7 +194,7 @@ pub fn design(setup: &Setup) -> Result<(Controller, BlockStateSpace, Duration)> 
     Ok((ctrl, ss, t.elapsed()))
 }
 
-/// Everything `cosim analyze` reports.
+/// Everything `prc-fmu analyze` reports.
 #[derive(Clone, Debug)]
 pub struct Analysis {
     /// What was analyzed.
@@ -370,7 +370,7 @@ pub fn describe(c: &ControllerConfig) -> String {
     )
 }
 
-/// The text report printed by `cosim analyze`.
+/// The text report printed by `prc-fmu analyze`.
 pub fn render(a: &Analysis) -> String {
     let s = &a.setup;
     let mut o = String::new();

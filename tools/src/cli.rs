@@ -1,4 +1,4 @@
-//! Options and entry points of `cosim analyze` and `cosim study` (kept out of `main.rs`).
+//! Options and entry points of `prc-fmu analyze` and `prc-fmu study` (kept out of `main.rs`).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 
 use crate::{analyze, package, study};
 
-/// `cosim analyze` options.
+/// `prc-fmu analyze` options.
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
     /// A PrcController or ArmPlant parameter: [PrcController.]name=value or
@@ -29,7 +29,7 @@ pub struct AnalyzeArgs {
     pub no_margins: bool,
 }
 
-/// Which study `cosim study` runs.
+/// Which study `prc-fmu study` runs.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum StudyPart {
     /// Figures 2-4 of the paper and the measurement-noise trade-off.
@@ -48,7 +48,7 @@ pub enum StudyPart {
     All,
 }
 
-/// `cosim study` options.
+/// `prc-fmu study` options.
 #[derive(Args, Debug)]
 pub struct StudyArgs {
     /// What to run.
@@ -68,7 +68,7 @@ pub struct StudyArgs {
     pub no_package: bool,
 }
 
-/// `cosim analyze`.
+/// `prc-fmu analyze`.
 pub fn analyze(root: &Path, a: AnalyzeArgs) -> Result<ExitCode> {
     let setup = analyze::Setup::from_args(&a.set, a.plant.as_deref(), a.model.as_deref())?;
     let res = analyze::analyze(
@@ -95,7 +95,7 @@ pub fn analyze(root: &Path, a: AnalyzeArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `cosim study`.
+/// `prc-fmu study`.
 pub fn study(root: &Path, a: StudyArgs) -> Result<ExitCode> {
     if !a.no_package {
         for fmu in package::package_all(root, &root.join("target").join("fmu"))? {

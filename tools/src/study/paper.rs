@@ -74,7 +74,10 @@ impl Study {
         let a1 = nominal[1].2.clone();
         self.fragment(
             "analyze-table1",
-            format!("\n```text\n$ cosim analyze\n{}```\n", analyze::render(&a1)),
+            format!(
+                "\n```text\n$ prc-fmu analyze\n{}```\n",
+                analyze::render(&a1)
+            ),
         );
 
         // Figure 4: gain 0.93, 20 periods.

@@ -86,7 +86,7 @@ impl Study {
         self.fragment("robust-gain", gain_interval(&m));
         self.fragment(
             "analyze-robust",
-            format!("\n```text\n$ cosim analyze --set internal_model=1 --set harmonics=40 --set observer_weighting=1\n{}```\n", analyze::render(&a)),
+            format!("\n```text\n$ prc-fmu analyze --set internal_model=1 --set harmonics=40 --set observer_weighting=1\n{}```\n", analyze::render(&a)),
         );
         self.fragment("robust-deadtime", dead_time_ms(&m));
         let ms = a.peak_s.1;

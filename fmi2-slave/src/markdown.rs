@@ -6,12 +6,12 @@ use std::fmt::Write;
 use crate::variables::{ModelInfo, Start};
 use crate::xml::real;
 
-/// Where the generated table of `info` sits in `text`: the end of the begin marker
+/// Where the generated table of the model `id` (its modelIdentifier) sits in `text`: the end of the begin marker
 /// `<!-- variables:<modelIdentifier> … -->` (any note may follow the identifier) and the
 /// start of the end marker `<!-- /variables:<modelIdentifier> -->`.
-fn table_span(info: &ModelInfo, text: &str) -> Option<(usize, usize)> {
-    let begin = format!("<!-- variables:{}", info.model_identifier);
-    let end = format!("<!-- /variables:{} -->", info.model_identifier);
+fn table_span(id: &str, text: &str) -> Option<(usize, usize)> {
+    let begin = format!("<!-- variables:{id}");
+    let end = format!("<!-- /variables:{id} -->");
     // The identifier must end there (ArmPlant is not ArmPlant2).
     let a = text.match_indices(&begin).map(|(i, _)| i).find(|&i| {
         matches!(
@@ -70,7 +70,7 @@ pub fn check_table(
     regenerate: &str,
 ) -> Result<(), String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let Some((a, b)) = table_span(info, &text) else {
+    let Some((a, b)) = table_span(info.model_identifier, &text) else {
         return Err(format!(
             "{}: markers <!-- variables:{id} ... --> and <!-- /variables:{id} --> not found",
             path.display(),
@@ -96,31 +96,13 @@ pub fn check_table(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::variables::{DefaultExperiment, ModelInfo};
-
-    static INFO: ModelInfo = ModelInfo {
-        model_name: "M",
-        model_identifier: "M",
-        description: "",
-        version: "0",
-        can_handle_variable_step: true,
-        default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: 1.0,
-            step_size: 0.1,
-        },
-        units: &[],
-        variables: &[],
-        documentation_html: "",
-        resources: &[],
-    };
 
     #[test]
     fn the_table_is_found_after_any_note_and_not_in_a_longer_identifier() {
         let text = "<!-- variables:M2 x -->\nold\n<!-- /variables:M2 -->\n<!-- variables:M (any note) -->\nold\n<!-- /variables:M -->";
-        let (a, b) = table_span(&INFO, text).unwrap();
+        let (a, b) = table_span("M", text).unwrap();
         assert_eq!(&text[a..b], "\nold\n");
         assert!(text[..a].ends_with("(any note) -->"));
-        assert!(table_span(&INFO, "<!-- variables:MM -->\n<!-- /variables:M -->").is_none());
+        assert!(table_span("M", "<!-- variables:MM -->\n<!-- /variables:M -->").is_none());
     }
 }

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Result;
-use clap::{Args, ValueEnum};
+use clap::Args;
 
 use crate::{analyze, package, study};
 
@@ -29,31 +29,12 @@ pub struct AnalyzeArgs {
     pub no_margins: bool,
 }
 
-/// Which study `prc-fmu study` runs.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum StudyPart {
-    /// Figures 2-4 of the paper and the measurement-noise trade-off.
-    Paper,
-    /// The robust mode against its requirements.
-    Robust,
-    /// Harmonics K = 2..40 with the modal internal model; the companion form's breakdown.
-    Harmonics,
-    /// Laguerre parameterization vs the pulse basis.
-    Laguerre,
-    /// Amplitude, rate and output limits; actuator saturation and recovery.
-    Constraints,
-    /// PID with feedforward and the plug-in repetitive controller beside the PRC.
-    Baselines,
-    /// Everything (what docs/REPORT.md shows).
-    All,
-}
-
 /// `prc-fmu study` options.
 #[derive(Args, Debug)]
 pub struct StudyArgs {
     /// What to run.
     #[arg(value_enum, default_value = "all")]
-    pub part: StudyPart,
+    pub part: study::Part,
     /// Directory of the figures, study.md and the table CSVs.
     #[arg(long, default_value = "results/study")]
     pub out: PathBuf,
@@ -102,18 +83,9 @@ pub fn study(root: &Path, a: StudyArgs) -> Result<ExitCode> {
             println!("wrote {}", fmu.display());
         }
     }
-    let part = match a.part {
-        StudyPart::Paper => study::Part::Paper,
-        StudyPart::Robust => study::Part::Robust,
-        StudyPart::Harmonics => study::Part::Harmonics,
-        StudyPart::Laguerre => study::Part::Laguerre,
-        StudyPart::Constraints => study::Part::Constraints,
-        StudyPart::Baselines => study::Part::Baselines,
-        StudyPart::All => study::Part::All,
-    };
     study::run(
         root,
-        part,
+        a.part,
         study::Options {
             out: root.join(&a.out),
             report: a.report.map(|r| root.join(r)),

@@ -53,7 +53,7 @@ enum Command {
     /// Design analysis of a PrcController parameter set on the arm (no FMUs): eigenvalues,
     /// S and T, margins, noise amplification.
     Analyze(prc_fmu::cli::AnalyzeArgs),
-    /// Regenerate the study: paper reproduction, robust mode, harmonics, Laguerre.
+    /// Regenerate the study: paper reproduction, robust mode, harmonics, Laguerre, constraints, baselines.
     Study(prc_fmu::cli::StudyArgs),
     /// Parameter sweep / Monte-Carlo study of a system on all cores (docs/sweeps.md).
     Sweep(prc_fmu::sweep::SweepArgs),

@@ -175,23 +175,10 @@ impl Study {
             1,
             (1100, 400),
         )?;
-        let panels: Vec<Panel> = (0..2)
-            .map(|j| {
-                self.per_period_panel(
-                    "RMS tracking error per period",
-                    j,
-                    &curves[j],
-                    "RMS e [deg]",
-                    Legend::UpperRight,
-                )
-            })
-            .collect();
-        let path = self.figure("harmonics-convergence.png");
-        write_figure(
-            &path,
+        self.rms_per_period_figure(
+            "harmonics-convergence.png",
             "Harmonics study through the FMUs (nominal arm)",
-            &panels,
-            2,
+            &curves,
             (640, 460),
         )?;
         Ok(())

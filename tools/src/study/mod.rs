@@ -47,8 +47,8 @@ pub use markers::fill_markers;
 use table::Table;
 use timing::step_times;
 
-/// Which study to run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which study to run (the `prc-fmu study PART` argument).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Part {
     /// Figures 2–4 of the paper, the noise trade-off.
     Paper,
@@ -187,6 +187,30 @@ impl Study {
         let p = self.opts.out.join(file);
         self.written.push(p.clone());
         p
+    }
+
+    /// The RMS tracking error per period of every curve, one log panel per joint
+    /// (`curves[j]`: label and RMS per period of joint j+1), written to `file`.
+    fn rms_per_period_figure(
+        &mut self,
+        file: &str,
+        title: &str,
+        curves: &[Vec<(String, Vec<f64>)>; 2],
+        size: (u32, u32),
+    ) -> Result<()> {
+        let panels: Vec<Panel> = (0..2)
+            .map(|j| {
+                self.per_period_panel(
+                    "RMS tracking error per period",
+                    j,
+                    &curves[j],
+                    "RMS e [deg]",
+                    Legend::UpperRight,
+                )
+            })
+            .collect();
+        write_figure(&self.figure(file), title, &panels, 2, size)?;
+        Ok(())
     }
 
     fn per_period_panel(

@@ -182,25 +182,7 @@ impl Study {
                 c.push((format!("robust, {label} (ρ = {rho:.5})"), rp.period_rms(j)));
             }
         }
-        let panels: Vec<Panel> = (0..2)
-            .map(|j| {
-                self.per_period_panel(
-                    "RMS tracking error per period",
-                    j,
-                    &curves[j],
-                    "RMS e [deg]",
-                    Legend::UpperRight,
-                )
-            })
-            .collect();
-        let path = self.figure("robust-convergence.png");
-        write_figure(
-            &path,
-            "Robust configuration vs Table 1 through the FMUs: nominal, gain 0.3 / 3, dead time 0.1 s, freq_scale 0.8 / 1.2",
-            &panels,
-            2,
-            (640, 440),
-        )?;
+        self.rms_per_period_figure("robust-convergence.png", "Robust configuration vs Table 1 through the FMUs: nominal, gain 0.3 / 3, dead time 0.1 s, freq_scale 0.8 / 1.2", &curves, (640, 440))?;
         let path = self.figure("sigma-robust.png");
         write_figure(
             &path,

@@ -32,9 +32,10 @@ pub fn write_fmu_files<M: Model>(dir: &Path) -> std::io::Result<()> {
 }
 
 /// The whole `main` of an FMU crate's file-writer binary: writes the files of `M` (see
-/// [`write_fmu_files`]) into the directory given as the only argument, exits 1 with a
+/// [`write_fmu_files`]) into the directory given as the first argument, exits 1 with a
 /// message on failure. A binary of the FMU crate itself, so the files come from the very
-/// table compiled into the FMU.
+/// table compiled into the FMU. A second argument names a resources folder: the table is
+/// then the one [`Model::prepare`] chooses from it, as `fmi2Instantiate` will.
 pub fn main<M: Model>() {
     let mut args = std::env::args_os();
     let program = args
@@ -45,13 +46,18 @@ pub fn main<M: Model>() {
                 .map(|n| n.to_string_lossy().into_owned())
         })
         .unwrap_or_else(|| format!("{}-fmu-files", M::info().model_identifier));
-    let (Some(dir), None) = (args.next(), args.next()) else {
+    let (Some(dir), resources, None) = (args.next(), args.next(), args.next()) else {
         eprintln!(
-            "usage: {program} DIR\nwrites the non-binary files of {}.fmu into DIR",
-            M::info().model_identifier
+            "usage: {program} DIR [RESOURCES]\nwrites the non-binary files of the FMU (the table chosen from RESOURCES, if given) into DIR"
         );
         std::process::exit(2);
     };
+    if let Some(res) = resources
+        && let Err(e) = M::prepare(&crate::Resources::Dir(res.into()))
+    {
+        eprintln!("{program}: {e}");
+        std::process::exit(1);
+    }
     if let Err(e) = write_fmu_files::<M>(Path::new(&dir)) {
         eprintln!("{program}: {e}");
         std::process::exit(1);

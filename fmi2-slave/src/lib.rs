@@ -97,8 +97,20 @@ pub trait Model: Clone + Send + Sized + 'static {
     /// rejected with a message naming both versions.
     const STATE_VERSION: u32;
 
-    /// The static description: identification and the variable table.
+    /// The description: identification and the variable table. Fixed for the life of
+    /// the library once [`Model::prepare`] has chosen it.
     fn info() -> &'static ModelInfo;
+
+    /// Chooses the description from the FMU's resources before anything reads
+    /// [`Model::info`]: called by `fmi2Instantiate` (first, before the GUID check) and by
+    /// the file writer ([`files::main`] with a resources folder). A model whose table is
+    /// fixed at compile time keeps the default, which does nothing; a model generated for
+    /// a plant reads its dimensions here (and refuses resources that do not fit a table
+    /// chosen before, since one library serves one table).
+    fn prepare(resources: &Resources) -> Result<(), String> {
+        let _ = resources;
+        Ok(())
+    }
 
     /// A new instance, called by `fmi2Instantiate` and `fmi2Reset`. Variables already
     /// hold their start values.

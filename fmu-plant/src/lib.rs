@@ -1,18 +1,24 @@
 //! ArmPlant: the identified two-joint robot arm of the paper (eq. 23) as an FMI 2.0
 //! co-simulation FMU (docs/interface.md §4, §5). The physics is `prc::plant::Plant`; this crate holds
 //! only the variable table and the glue between FMI values and the plant.
+//!
+//! The same binary is the plant FMU `prc-fmu generate` writes for a user's model: with a
+//! `generated.toml` in its resources it reads the model named there at instantiation
+//! and serves the table of that model's p outputs and m inputs (`table`; for the arm it is
+//! the shipped table).
 
 use std::sync::Arc;
 
 use fmi2_slave::{
-    Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Start, StepError, Unit,
-    Values, Variability, Variable,
+    Context, DefaultExperiment, InstantiateContext, Model, ModelInfo, Resources, Start, StepError,
+    Unit, Values, Variability, Variable,
 };
+use fmu_gen::manifest::{self, Generated};
 use prc::model::TfModel;
 use prc::plant::{NO_SATURATION, Plant, PlantParams, PlantState};
 use prc::realization::{BlockStateSpace, ccf16};
 
-/// Value references (stable; new variables are appended).
+/// Value references of the shipped 2×2 table (stable; new variables are appended).
 pub mod vr {
     /// Input u1.
     pub const U1: u32 = 0;
@@ -48,121 +54,311 @@ pub mod vr {
     pub const U2_SAT: u32 = 15;
 }
 
-use vr::*;
-
 const Y_START: [f64; 2] = [-40.019487185716294, 95.07413519068092];
 
-static VARIABLES: [Variable; 16] = [
-    Variable::real("u1", U1)
-        .input(Start::Real(0.0), Variability::Continuous)
-        .describe("Drive command of joint 1 (dimensionless), held over each step"),
-    Variable::real("u2", U2)
-        .input(Start::Real(0.0), Variability::Continuous)
-        .describe("Drive command of joint 2 (dimensionless), held over each step"),
-    Variable::real("d1", D1)
-        .input(Start::Real(0.0), Variability::Continuous)
-        .describe("Input disturbance added at plant input 1 (not delayed)"),
-    Variable::real("d2", D2)
-        .input(Start::Real(0.0), Variability::Continuous)
-        .describe("Input disturbance added at plant input 2 (not delayed)"),
-    Variable::real("y1", Y1)
-        .output(Variability::Continuous)
-        .unit("deg")
-        .describe("Measured angle of joint 1 (with noise if noise_std > 0)"),
-    Variable::real("y2", Y2)
-        .output(Variability::Continuous)
-        .unit("deg")
-        .describe("Measured angle of joint 2 (with noise if noise_std > 0)"),
-    Variable::real("y1_start", Y1_START)
-        .parameter(Start::Real(Y_START[0]))
-        .unit("deg")
-        .describe("Joint 1 angle the plant starts at rest at (default: pick posture)"),
-    Variable::real("y2_start", Y2_START)
-        .parameter(Start::Real(Y_START[1]))
-        .unit("deg")
-        .describe("Joint 2 angle the plant starts at rest at (default: pick posture)"),
-    Variable::real("gain1", GAIN1)
-        .parameter(Start::Real(1.0))
-        .describe("Input gain mismatch of joint 1: v1 = gain1*u1(t - dead_time) + d1"),
-    Variable::real("gain2", GAIN2)
-        .parameter(Start::Real(1.0))
-        .describe("Input gain mismatch of joint 2: v2 = gain2*u2(t - dead_time) + d2"),
-    Variable::real("dead_time", DEAD_TIME)
-        .parameter(Start::Real(0.0))
-        .min(0.0)
-        .unit("s")
-        .describe("Input dead time, exact for any value"),
-    Variable::real("noise_std", NOISE_STD)
-        .parameter(Start::Real(0.0))
-        .min(0.0)
-        .unit("deg")
-        .describe("Standard deviation of the Gaussian measurement noise on y1, y2"),
-    Variable::integer("noise_seed", NOISE_SEED)
-        .parameter(Start::Integer(1))
-        .describe("Seed of the noise generator (same seed and steps give the same noise)"),
-    Variable::real("freq_scale", FREQ_SCALE)
-        .parameter(Start::Real(1.0))
-        .describe(
-            "Frequency scale alpha > 0 of the model: every G_ij(s) -> G_ij(s/alpha), all poles and zeros times alpha, DC gain kept",
-        ),
-    Variable::real("u1_sat", U1_SAT)
-        .parameter(Start::Real(NO_SATURATION))
-        .describe("Actuator saturation of u1 (> 0): clipped to +-u1_sat before gain and dead time (>= 1e300: none)"),
-    Variable::real("u2_sat", U2_SAT)
-        .parameter(Start::Real(NO_SATURATION))
-        .describe("Actuator saturation of u2 (> 0): clipped to +-u2_sat before gain and dead time (>= 1e300: none)"),
-];
-
-static UNITS: [Unit; 2] = [Unit::DEGREE, Unit::SECOND];
-
-static INFO: ModelInfo = ModelInfo {
-    model_name: "ArmPlant",
-    model_identifier: "ArmPlant",
-    description: "Identified two-joint robot arm (paper eq. 23): 2x2 transfer-function model in the ccf16 realization, exact zero-order-hold integration for any step, input gains, exact input dead time, actuator saturation, frequency scaling of all poles and zeros, seeded measurement noise",
-    version: env!("CARGO_PKG_VERSION"),
-    can_handle_variable_step: true,
-    default_experiment: DefaultExperiment {
-        start_time: 0.0,
-        stop_time: 60.0,
-        step_size: 0.05,
-    },
-    units: &UNITS,
-    variables: &VARIABLES,
-    documentation_html: include_str!("documentation.html"),
-    resources: &[],
-};
-
-/// The arm model of docs/interface.md §2 in the ccf16 realization, built once per instance.
-fn arm_model() -> Result<BlockStateSpace, String> {
-    ccf16(&TfModel::arm()).map_err(|e| format!("built-in arm model: {e}"))
+/// Whose words the table's descriptions use: the shipped arm's, or a generated plant's
+/// (its model's own input and output names).
+#[derive(Clone, Copy)]
+enum Words<'a> {
+    Arm,
+    Generated(&'a TfModel),
 }
 
-/// The ArmPlant FMU model.
-#[derive(Clone)]
-pub struct ArmPlant {
-    model: Arc<BlockStateSpace>,
-    plant: Option<Plant>,
-}
-
-impl ArmPlant {
-    fn params(v: &Values) -> PlantParams {
-        PlantParams {
-            y_start: vec![v.r(Y1_START), v.r(Y2_START)],
-            gain: vec![v.r(GAIN1), v.r(GAIN2)],
-            dead_time: v.r(DEAD_TIME),
-            noise_std: v.r(NOISE_STD),
-            // Any i32 is a valid seed; the sign bits keep negative seeds distinct.
-            noise_seed: i64::from(v.i(NOISE_SEED)) as u64,
-            freq_scale: v.r(FREQ_SCALE),
-            u_sat: vec![v.r(U1_SAT), v.r(U2_SAT)],
+impl Words<'_> {
+    fn input(&self, j: usize) -> String {
+        match self {
+            Words::Arm => {
+                format!("Drive command of joint {j} (dimensionless), held over each step")
+            }
+            Words::Generated(m) => {
+                format!("Input {j} ({}), held over each step", m.inputs[j - 1])
+            }
         }
     }
 
-    fn write_outputs(plant: &Plant, v: &mut Values) {
-        let y = plant.outputs();
-        v.set_r(Y1, y[0]);
-        v.set_r(Y2, y[1]);
+    fn output(&self, i: usize) -> String {
+        match self {
+            Words::Arm => format!("Measured angle of joint {i} (with noise if noise_std > 0)"),
+            Words::Generated(m) => format!(
+                "Output {i} ({}), with noise if noise_std > 0",
+                m.outputs[i - 1]
+            ),
+        }
     }
+
+    fn y_start(&self, i: usize) -> (String, f64) {
+        match self {
+            Words::Arm => (
+                format!("Joint {i} angle the plant starts at rest at (default: pick posture)"),
+                Y_START[i - 1],
+            ),
+            Words::Generated(m) => (
+                format!(
+                    "Output {i} ({}) the plant starts at rest at",
+                    m.outputs[i - 1]
+                ),
+                0.0,
+            ),
+        }
+    }
+
+    fn gain(&self, j: usize) -> String {
+        let what = match self {
+            Words::Arm => format!("joint {j}"),
+            Words::Generated(m) => format!("input {j} ({})", m.inputs[j - 1]),
+        };
+        format!("Input gain mismatch of {what}: v{j} = gain{j}*u{j}(t - dead_time) + d{j}")
+    }
+
+    fn unit(&self) -> Option<&'static str> {
+        match self {
+            Words::Arm => Some("deg"),
+            Words::Generated(_) => None,
+        }
+    }
+}
+
+fn with_unit(v: Variable, unit: Option<&'static str>) -> Variable {
+    match unit {
+        Some(u) => v.unit(u),
+        None => v,
+    }
+}
+
+/// The variable table of a plant with `p` outputs and `m` inputs: for the 2×2 arm
+/// exactly the shipped table, channels ≥ 3 above it ([`fmu_gen::table`]).
+fn table(p: usize, m: usize, words: Words<'_>) -> Vec<Variable> {
+    use fmu_gen::{leak, table::Entry};
+    let unit = words.unit();
+    let real = |name: String| Variable::real(leak(name), 0);
+    let u = |j: usize| {
+        vec![
+            real(format!("u{j}"))
+                .input(Start::Real(0.0), Variability::Continuous)
+                .describe(leak(words.input(j))),
+        ]
+    };
+    let d = |j: usize| {
+        vec![
+            real(format!("d{j}"))
+                .input(Start::Real(0.0), Variability::Continuous)
+                .describe(leak(format!(
+                    "Input disturbance added at plant input {j} (not delayed)"
+                ))),
+        ]
+    };
+    let y = |i: usize| {
+        vec![
+            with_unit(real(format!("y{i}")).output(Variability::Continuous), unit)
+                .describe(leak(words.output(i))),
+        ]
+    };
+    let y_start = |i: usize| {
+        let (text, start) = words.y_start(i);
+        vec![
+            with_unit(
+                real(format!("y{i}_start")).parameter(Start::Real(start)),
+                unit,
+            )
+            .describe(leak(text)),
+        ]
+    };
+    let gain = |j: usize| {
+        vec![
+            real(format!("gain{j}"))
+                .parameter(Start::Real(1.0))
+                .describe(leak(words.gain(j))),
+        ]
+    };
+    let sat = |j: usize| {
+        vec![real(format!("u{j}_sat"))
+            .parameter(Start::Real(NO_SATURATION))
+            .describe(leak(format!(
+                "Actuator saturation of u{j} (> 0): clipped to +-u{j}_sat before gain and dead time (>= 1e300: none)"
+            )))]
+    };
+    let (noise, freq) = match words {
+        Words::Arm => (
+            "Standard deviation of the Gaussian measurement noise on y1, y2",
+            "Frequency scale alpha > 0 of the model: every G_ij(s) -> G_ij(s/alpha), all poles and zeros times alpha, DC gain kept",
+        ),
+        Words::Generated(_) => (
+            "Standard deviation of the Gaussian measurement noise on every output",
+            "Frequency scale alpha > 0 of the model: G(s) -> G(s/alpha), all poles and zeros times alpha, DC gain kept",
+        ),
+    };
+    fmu_gen::table::build(&[
+        Entry::PerChannel { count: m, make: &u },
+        Entry::PerChannel { count: m, make: &d },
+        Entry::PerChannel { count: p, make: &y },
+        Entry::PerChannel {
+            count: p,
+            make: &y_start,
+        },
+        Entry::PerChannel {
+            count: m,
+            make: &gain,
+        },
+        Entry::One(
+            Variable::real("dead_time", 0)
+                .parameter(Start::Real(0.0))
+                .min(0.0)
+                .unit("s")
+                .describe("Input dead time, exact for any value"),
+        ),
+        Entry::One(
+            with_unit(
+                Variable::real("noise_std", 0)
+                    .parameter(Start::Real(0.0))
+                    .min(0.0),
+                unit,
+            )
+            .describe(noise),
+        ),
+        Entry::One(
+            Variable::integer("noise_seed", 0)
+                .parameter(Start::Integer(1))
+                .describe("Seed of the noise generator (same seed and steps give the same noise)"),
+        ),
+        Entry::One(
+            Variable::real("freq_scale", 0)
+                .parameter(Start::Real(1.0))
+                .describe(freq),
+        ),
+        Entry::PerChannel {
+            count: m,
+            make: &sat,
+        },
+    ])
+}
+
+static ARM_UNITS: [Unit; 2] = [Unit::DEGREE, Unit::SECOND];
+static GENERATED_UNITS: [Unit; 1] = [Unit::SECOND];
+
+/// The shipped ArmPlant description (built once per library, kept for its life).
+fn arm_info() -> &'static ModelInfo {
+    Box::leak(Box::new(ModelInfo {
+        model_name: "ArmPlant",
+        model_identifier: "ArmPlant",
+        description: "Identified two-joint robot arm (paper eq. 23): 2x2 transfer-function model in the ccf16 realization, exact zero-order-hold integration for any step, input gains, exact input dead time, actuator saturation, frequency scaling of all poles and zeros, seeded measurement noise",
+        version: env!("CARGO_PKG_VERSION"),
+        can_handle_variable_step: true,
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 60.0,
+            step_size: 0.05,
+        },
+        units: &ARM_UNITS,
+        variables: Vec::leak(table(2, 2, Words::Arm)),
+        documentation_html: include_str!("documentation.html"),
+        resources: &[],
+    }))
+}
+
+/// The description of a plant generated by `prc-fmu generate`.
+fn generated_info(g: &Generated) -> &'static ModelInfo {
+    let m = &g.model;
+    let (p, n) = (m.n_outputs(), m.n_inputs());
+    let name = if m.name.is_empty() {
+        "unnamed"
+    } else {
+        &m.name
+    };
+    Box::leak(Box::new(ModelInfo {
+        model_name: fmu_gen::leak(g.manifest.model_name.clone()),
+        model_identifier: fmu_gen::leak(g.manifest.model_identifier.clone()),
+        description: fmu_gen::leak(format!(
+            "Plant generated by prc-fmu from {} ({name}): {p}x{n} model in the ccf16 realization, exact zero-order-hold integration for any step, input gains, exact input dead time, actuator saturation, frequency scaling, seeded measurement noise",
+            g.manifest.model_file
+        )),
+        version: env!("CARGO_PKG_VERSION"),
+        can_handle_variable_step: true,
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 60.0,
+            step_size: 0.05,
+        },
+        units: &GENERATED_UNITS,
+        variables: Vec::leak(table(p, n, Words::Generated(m))),
+        documentation_html: include_str!("documentation.html"),
+        resources: &[],
+    }))
+}
+
+/// The table this library serves (the shipped one unless its resources say otherwise).
+static CHOSEN: fmu_gen::Chosen = fmu_gen::Chosen::new();
+
+/// The value references of the channel variables in the table this library serves.
+#[derive(Clone, Debug)]
+struct Layout {
+    u: Vec<u32>,
+    d: Vec<u32>,
+    y: Vec<u32>,
+    y_start: Vec<u32>,
+    gain: Vec<u32>,
+    sat: Vec<u32>,
+    dead_time: u32,
+    noise_std: u32,
+    noise_seed: u32,
+    freq_scale: u32,
+}
+
+impl Layout {
+    fn of(info: &ModelInfo, p: usize, m: usize) -> Layout {
+        use fmu_gen::table::{channel_vrs, vr_of};
+        let t = info.variables;
+        let one = |name: &str| vr_of(t, name).expect("a plant parameter");
+        Layout {
+            u: channel_vrs(t, "u", "", m),
+            d: channel_vrs(t, "d", "", m),
+            y: channel_vrs(t, "y", "", p),
+            y_start: channel_vrs(t, "y", "_start", p),
+            gain: channel_vrs(t, "gain", "", m),
+            sat: channel_vrs(t, "u", "_sat", m),
+            dead_time: one("dead_time"),
+            noise_std: one("noise_std"),
+            noise_seed: one("noise_seed"),
+            freq_scale: one("freq_scale"),
+        }
+    }
+}
+
+/// The ArmPlant FMU model (or a generated plant: the model of its resources).
+#[derive(Clone)]
+pub struct ArmPlant {
+    model: Arc<BlockStateSpace>,
+    layout: Arc<Layout>,
+    plant: Option<Plant>,
+    /// Per-step input buffers (no allocation in `do_step`).
+    u: Vec<f64>,
+    d: Vec<f64>,
+}
+
+impl ArmPlant {
+    fn params(&self, v: &Values) -> PlantParams {
+        let l = &self.layout;
+        let read = |vrs: &[u32]| vrs.iter().map(|&r| v.r(r)).collect::<Vec<f64>>();
+        PlantParams {
+            y_start: read(&l.y_start),
+            gain: read(&l.gain),
+            dead_time: v.r(l.dead_time),
+            noise_std: v.r(l.noise_std),
+            // Any i32 is a valid seed; the sign bits keep negative seeds distinct.
+            noise_seed: i64::from(v.i(l.noise_seed)) as u64,
+            freq_scale: v.r(l.freq_scale),
+            u_sat: read(&l.sat),
+        }
+    }
+
+    fn write_outputs(&self, plant: &Plant, v: &mut Values) {
+        for (&r, &y) in self.layout.y.iter().zip(plant.outputs()) {
+            v.set_r(r, y);
+        }
+    }
+}
+
+fn join(x: &[f64]) -> String {
+    x.iter().map(f64::to_string).collect::<Vec<_>>().join(", ")
 }
 
 impl Model for ArmPlant {
@@ -173,33 +369,51 @@ impl Model for ArmPlant {
     type State = Option<PlantState>;
 
     fn info() -> &'static ModelInfo {
-        &INFO
+        CHOSEN.get(arm_info)
     }
 
-    fn new(_ctx: &InstantiateContext<'_>) -> Result<Self, String> {
+    fn prepare(resources: &Resources) -> Result<(), String> {
+        match manifest::read(resources)? {
+            None => CHOSEN.choose("", || Ok(arm_info())),
+            Some(g) => CHOSEN.choose(&g.key, || {
+                ccf16(&g.model).map_err(|e| format!("resources/{}: {e}", g.manifest.model_file))?;
+                Ok(generated_info(&g))
+            }),
+        }
+    }
+
+    fn new(ctx: &InstantiateContext<'_>) -> Result<Self, String> {
+        let model = match manifest::read(ctx.resources)? {
+            None => TfModel::arm(),
+            Some(g) => g.model,
+        };
+        let (p, m) = (model.n_outputs(), model.n_inputs());
+        let ss = ccf16(&model).map_err(|e| format!("plant model: {e}"))?;
         Ok(ArmPlant {
-            model: Arc::new(arm_model()?),
+            model: Arc::new(ss),
+            layout: Arc::new(Layout::of(Self::info(), p, m)),
             plant: None,
+            u: vec![0.0; m],
+            d: vec![0.0; m],
         })
     }
 
     fn initialize(&mut self, v: &mut Values, ctx: &Context<'_>) -> Result<(), String> {
-        let plant = Plant::new(&self.model, &Self::params(v), &[v.r(D1), v.r(D2)])
-            .map_err(|e| e.to_string())?;
-        Self::write_outputs(&plant, v);
+        let d: Vec<f64> = self.layout.d.iter().map(|&r| v.r(r)).collect();
+        let params = self.params(v);
+        let plant = Plant::new(&self.model, &params, &d).map_err(|e| e.to_string())?;
+        self.write_outputs(&plant, v);
         ctx.logger.event(|| {
             format!(
-                "ArmPlant at rest at y = ({}, {}) deg, {} states, gain = ({}, {}), dead_time = {} s, noise_std = {}, freq_scale = {}, u_sat = ({}, {})",
-                plant.outputs()[0],
-                plant.outputs()[1],
+                "{} at rest at y = ({}), {} states, gain = ({}), dead_time = {} s, noise_std = {}, freq_scale = {}, u_sat = ({})",
+                Self::info().model_identifier,
+                join(plant.outputs()),
                 plant.n_states(),
-                v.r(GAIN1),
-                v.r(GAIN2),
-                v.r(DEAD_TIME),
-                v.r(NOISE_STD),
+                join(&params.gain),
+                params.dead_time,
+                params.noise_std,
                 plant.freq_scale(),
-                plant.u_sat()[0],
-                plant.u_sat()[1]
+                join(plant.u_sat())
             )
         });
         self.plant = Some(plant);
@@ -216,13 +430,19 @@ impl Model for ArmPlant {
         let Some(plant) = self.plant.as_mut() else {
             return Err(StepError::Failed("the plant was not initialized".into()));
         };
-        let u = [v.r(U1), v.r(U2)];
-        let d = [v.r(D1), v.r(D2)];
+        for (x, &r) in self.u.iter_mut().zip(&self.layout.u) {
+            *x = v.r(r);
+        }
+        for (x, &r) in self.d.iter_mut().zip(&self.layout.d) {
+            *x = v.r(r);
+        }
         // On error the plant is unchanged, so the step is merely refused.
         plant
-            .step(h, &u, &d)
+            .step(h, &self.u, &self.d)
             .map_err(|e| StepError::Rejected(e.to_string()))?;
-        Self::write_outputs(plant, v);
+        for (&r, &y) in self.layout.y.iter().zip(plant.outputs()) {
+            v.set_r(r, y);
+        }
         Ok(())
     }
 
@@ -242,8 +462,9 @@ impl Model for ArmPlant {
         };
         // A plant of this model from the restored parameters, then the saved state on top
         // (restore validates it).
+        let zero = vec![0.0; self.layout.d.len()];
         let mut plant =
-            Plant::new(&self.model, &Self::params(v), &[0.0; 2]).map_err(|e| e.to_string())?;
+            Plant::new(&self.model, &self.params(v), &zero).map_err(|e| e.to_string())?;
         plant.restore(&state).map_err(|e| e.to_string())?;
         self.plant = Some(plant);
         Ok(())
@@ -254,11 +475,69 @@ fmi2_slave::export_fmi2_cs!(ArmPlant);
 
 #[cfg(test)]
 mod tests {
+    use super::vr::*;
     use super::*;
 
     #[test]
     fn variable_table_is_valid() {
-        INFO.validate().unwrap();
+        ArmPlant::info().validate().unwrap();
+    }
+
+    #[test]
+    fn shipped_value_references_are_the_table_positions() {
+        let t = ArmPlant::info().variables;
+        for (name, r) in [
+            ("u1", U1),
+            ("d2", D2),
+            ("y2", Y2),
+            ("y2_start", Y2_START),
+            ("gain2", GAIN2),
+            ("dead_time", DEAD_TIME),
+            ("freq_scale", FREQ_SCALE),
+            ("u2_sat", U2_SAT),
+        ] {
+            assert_eq!(fmu_gen::table::vr_of(t, name), Some(r), "{name}");
+        }
+        assert_eq!(t.len(), 16);
+    }
+
+    #[test]
+    fn generated_tables_follow_the_model_dimensions() {
+        // A SISO plant drops channel 2; a 3-input plant puts channel 3 above the rest.
+        let model = |p: usize, m: usize| {
+            let mut t = TfModel::arm();
+            t.inputs = (1..=m).map(|j| format!("in{j}")).collect();
+            t.outputs = (1..=p).map(|i| format!("out{i}")).collect();
+            let el = prc::model::TransferFunction::new(vec![1.0], vec![1.0, 1.0]).unwrap();
+            t.elements = vec![vec![el; m]; p];
+            t
+        };
+        let siso = model(1, 1);
+        let names: Vec<&str> = table(1, 1, Words::Generated(&siso))
+            .iter()
+            .map(|v| v.name)
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "u1",
+                "d1",
+                "y1",
+                "y1_start",
+                "gain1",
+                "dead_time",
+                "noise_std",
+                "noise_seed",
+                "freq_scale",
+                "u1_sat"
+            ]
+        );
+        let wide = model(2, 3);
+        let t = table(2, 3, Words::Generated(&wide));
+        assert_eq!(t.len(), 16 + 4);
+        let tail: Vec<&str> = t[16..].iter().map(|v| v.name).collect();
+        assert_eq!(tail, ["u3", "d3", "gain3", "u3_sat"]);
+        assert!(t[0].description.contains("(in1)"));
     }
 
     #[test]

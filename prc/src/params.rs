@@ -6,7 +6,9 @@
 //! `laguerre_n`, `observer`).
 //!
 //! No FMI here: the FMU builds its variable entries from [`PARAMS`] and assigns the value
-//! references. The limits are per channel for the two-channel arm (`u1_min`, …, `y2_max`).
+//! references. The limits are per channel: [`PARAMS`] holds those of the two-channel arm
+//! (`u1_min`, …, `y2_max`); [`limit_params`] gives them for any p outputs × m inputs
+//! (channels 1–2 as in [`PARAMS`]) and [`channel_limits`] reads them back by name.
 #![warn(missing_docs)]
 
 use crate::constraints::Limits;
@@ -376,6 +378,125 @@ fn limit_to_param(x: f64) -> f64 {
     }
 }
 
+/// The five per-channel limits: amplitude and rate on input j, amplitude on output i.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LimitKind {
+    /// `u<j>_min`.
+    UMin,
+    /// `u<j>_max`.
+    UMax,
+    /// `du<j>_max`.
+    DuMax,
+    /// `y<i>_min` (on the predicted outputs over Np).
+    YMin,
+    /// `y<i>_max`.
+    YMax,
+}
+
+impl LimitKind {
+    /// All kinds, in the order of [`PARAMS`] (u min/max pairs, rates, y min/max pairs).
+    pub const ALL: [LimitKind; 5] = [
+        LimitKind::UMin,
+        LimitKind::UMax,
+        LimitKind::DuMax,
+        LimitKind::YMin,
+        LimitKind::YMax,
+    ];
+
+    /// The parameter name of channel `ch` (1-based): `u3_min`, `du3_max`, `y3_max`, …
+    pub fn name(self, ch: usize) -> String {
+        match self {
+            LimitKind::UMin => format!("u{ch}_min"),
+            LimitKind::UMax => format!("u{ch}_max"),
+            LimitKind::DuMax => format!("du{ch}_max"),
+            LimitKind::YMin => format!("y{ch}_min"),
+            LimitKind::YMax => format!("y{ch}_max"),
+        }
+    }
+
+    /// Whether the limit is on an output (else on an input).
+    pub fn on_output(self) -> bool {
+        matches!(self, LimitKind::YMin | LimitKind::YMax)
+    }
+
+    /// Its default: no limit (−[`NO_LIMIT`] for the lower ones).
+    pub fn default_value(self) -> f64 {
+        match self {
+            LimitKind::UMin | LimitKind::YMin => -NO_LIMIT,
+            _ => NO_LIMIT,
+        }
+    }
+
+    /// The one-line description of channel `ch`, in the words of [`PARAMS`].
+    pub fn description(self, ch: usize) -> String {
+        match self {
+            LimitKind::UMin => format!("Lower limit of u{ch} (<= -1e300: none)"),
+            LimitKind::UMax => format!("Upper limit of u{ch} (>= 1e300: none)"),
+            LimitKind::DuMax => {
+                format!("Rate limit |u{ch}(k) - u{ch}(k-1)| (>= 1e300: none)")
+            }
+            LimitKind::YMin => {
+                format!("Lower limit of predicted y{ch} over Np (<= -1e300: none)")
+            }
+            LimitKind::YMax => {
+                format!("Upper limit of predicted y{ch} over Np (>= 1e300: none)")
+            }
+        }
+    }
+}
+
+/// One per-channel limit parameter of a p×m controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitParam {
+    /// Which limit.
+    pub kind: LimitKind,
+    /// The channel, 1-based (an input for u and du, an output for y).
+    pub channel: usize,
+    /// Its name, [`LimitKind::name`].
+    pub name: String,
+}
+
+/// The limit parameters of a controller with `p` outputs and `m` inputs, grouped as in
+/// [`PARAMS`]: `u<j>_min`, `u<j>_max` for j = 1..m, then `du<j>_max`, then `y<i>_min`,
+/// `y<i>_max` for i = 1..p. For p = m = 2 these are exactly the limits of [`PARAMS`].
+pub fn limit_params(p: usize, m: usize) -> Vec<LimitParam> {
+    let groups: [(&[LimitKind], usize); 3] = [
+        (&[LimitKind::UMin, LimitKind::UMax], m),
+        (&[LimitKind::DuMax], m),
+        (&[LimitKind::YMin, LimitKind::YMax], p),
+    ];
+    groups
+        .iter()
+        .flat_map(|&(kinds, n)| {
+            (1..=n).flat_map(move |ch| {
+                kinds.iter().map(move |&kind| LimitParam {
+                    kind,
+                    channel: ch,
+                    name: kind.name(ch),
+                })
+            })
+        })
+        .collect()
+}
+
+/// The [`Limits`] of a p×m controller from the per-channel limit parameters, each read by
+/// name with `get` (in the parameter convention, [`limit_from_param`]).
+pub fn channel_limits(p: usize, m: usize, all_moves: bool, get: impl Fn(&str) -> f64) -> Limits {
+    let read = |kind: LimitKind, n: usize| -> Vec<f64> {
+        (1..=n)
+            .map(|ch| limit_from_param(get(&kind.name(ch))))
+            .collect()
+    };
+    Limits {
+        u_min: read(LimitKind::UMin, m),
+        u_max: read(LimitKind::UMax, m),
+        du_max: read(LimitKind::DuMax, m),
+        y_min: read(LimitKind::YMin, p),
+        y_max: read(LimitKind::YMax, p),
+        all_moves,
+    }
+}
+
 /// One value for every parameter of [`PARAMS`] (by index), defaults first.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParamSet {
@@ -638,6 +759,41 @@ mod tests {
             );
         }
         assert!(ParamSet::default().changed().is_empty());
+    }
+
+    #[test]
+    fn limit_params_of_2x2_are_those_of_the_table_and_grow_by_channel() {
+        // The 2×2 list is the table's limit block in its order, with its descriptions.
+        let two = limit_params(2, 2);
+        let table: Vec<&Param> = PARAMS[id::U1_MIN..=id::Y2_MAX].iter().collect();
+        assert_eq!(two.len(), table.len());
+        for (l, p) in two.iter().zip(&table) {
+            assert_eq!(l.name, p.name);
+            assert_eq!(l.kind.description(l.channel), p.description);
+            assert_eq!(Value::Real(l.kind.default_value()), p.default);
+        }
+        // 2 outputs × 3 inputs: three u pairs, three rates, two y pairs.
+        let names: Vec<String> = limit_params(2, 3).into_iter().map(|l| l.name).collect();
+        assert_eq!(
+            names,
+            [
+                "u1_min", "u1_max", "u2_min", "u2_max", "u3_min", "u3_max", "du1_max", "du2_max",
+                "du3_max", "y1_min", "y1_max", "y2_min", "y2_max"
+            ]
+        );
+        // Read back by name: a limit given on u3 only.
+        let l = channel_limits(2, 3, false, |n| {
+            if n == "u3_max" {
+                4.0
+            } else if n.ends_with("_min") {
+                -NO_LIMIT
+            } else {
+                NO_LIMIT
+            }
+        });
+        assert_eq!(l.u_max, [f64::INFINITY, f64::INFINITY, 4.0]);
+        assert_eq!(l.y_min, [f64::NEG_INFINITY; 2]);
+        assert_eq!(l.du_max.len(), 3);
     }
 
     #[test]

@@ -48,6 +48,16 @@ pub unsafe fn instantiate<M: Model>(
         if callbacks.logger.is_none() {
             return ptr::null_mut();
         }
+        // SAFETY: NULL or a zero-terminated string (FMI contract).
+        let resources = match unsafe { opt_str(resource_location) } {
+            None => Resources::None,
+            Some(s) => match resource::resource_dir(&s.to_string_lossy()) {
+                Ok(dir) => Resources::Dir(dir),
+                Err(e) => Resources::Invalid(e),
+            },
+        };
+        // The table may come from the resources: chosen before the first M::info().
+        let prepared = M::prepare(&resources);
         let info = M::info();
         // SAFETY: NULL or a zero-terminated string (FMI contract).
         let name = unsafe { opt_str(instance_name) }.map(|s| s.to_string_lossy().into_owned());
@@ -64,6 +74,10 @@ pub unsafe fn instantiate<M: Model>(
                 return ptr::null_mut();
             }
         };
+        if let Err(e) = prepared {
+            logger.error(&format!("fmi2Instantiate: {e}"));
+            return ptr::null_mut();
+        }
         if fmu_type != FMI2_CO_SIMULATION {
             logger.error(&format!(
                 "fmi2Instantiate: {} supports Co-Simulation only (fmuType = {fmu_type} requested, fmi2CoSimulation = 1)",
@@ -81,14 +95,6 @@ pub unsafe fn instantiate<M: Model>(
             ));
             return ptr::null_mut();
         }
-        // SAFETY: NULL or a zero-terminated string (FMI contract).
-        let resources = match unsafe { opt_str(resource_location) } {
-            None => Resources::None,
-            Some(s) => match resource::resource_dir(&s.to_string_lossy()) {
-                Ok(dir) => Resources::Dir(dir),
-                Err(e) => Resources::Invalid(e),
-            },
-        };
         let ctx = InstantiateContext {
             instance_name: &name,
             resources: &resources,

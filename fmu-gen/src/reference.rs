@@ -4,6 +4,20 @@
 
 use std::path::Path;
 
+use crate::manifest::{self, Generated};
+
+/// The reference file of a generated FMU, read from its resources (`None`: generated
+/// without one).
+pub fn of(g: &Generated) -> Result<Option<PeriodReference>, String> {
+    let Some(file) = &g.manifest.reference else {
+        return Ok(None);
+    };
+    let path = manifest::resource(&g.dir, file).map_err(|e| format!("reference: {e}"))?;
+    PeriodReference::from_file(&path, &g.model.outputs)
+        .map(Some)
+        .map_err(|e| format!("reference resources/{file}: {e}"))
+}
+
 /// One period of a reference, sampled at Ts.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PeriodReference {

@@ -3,6 +3,7 @@
 //!
 //! - [`package`]: build the FMU crates and write `target/fmu/*.fmu`; [`ssp`]: the closed
 //!   loop as `target/fmu/ArmPrc.ssp`;
+//! - [`generate`]: the FMU pair and the SSP for the user's own plant (`prc-fmu generate`);
 //! - [`demo`]: the default system (ArmPlant + PrcController, Table 1, three periods);
 //! - [`analyze`]: the design analysis of `prc::analysis` (`prc-fmu analyze`);
 //! - [`study`]: the report's experiments (`prc-fmu study`), charts with [`cosim::chart`];
@@ -14,6 +15,7 @@
 pub mod analyze;
 pub mod cli;
 pub mod demo;
+pub mod generate;
 pub mod package;
 pub mod ssp;
 pub mod study;

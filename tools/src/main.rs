@@ -16,7 +16,7 @@ use prc_fmu::{demo, package};
 #[command(
     name = "prc-fmu",
     version,
-    about = "prc-fmu: package the FMUs, run the demo, the study and the design analysis",
+    about = "prc-fmu: package the FMUs, generate them for your own plant, run the demo, the study and the design analysis",
     long_about = "prc-fmu: the predictive repetitive controller and the two-joint arm as FMI 2.0 co-simulation FMUs.\n\nWithout a command: package both FMUs into target/fmu/, run the default system (arm + controller, 3 periods), write results/demo.csv and results/demo.png and print the last-period tracking errors."
 )]
 struct Cli {
@@ -52,6 +52,8 @@ enum Command {
     Analyze(prc_fmu::cli::AnalyzeArgs),
     /// Regenerate the study: paper reproduction, robust mode, harmonics, Laguerre.
     Study(prc_fmu::cli::StudyArgs),
+    /// The controller and plant FMUs and the closed-loop SSP for your own plant model.
+    Generate(prc_fmu::generate::GenerateArgs),
     /// Parameter sweep / Monte-Carlo study of a system on all cores (docs/sweeps.md).
     Sweep(prc_fmu::sweep::SweepArgs),
 }
@@ -78,6 +80,12 @@ fn main() -> ExitCode {
         Some(Command::Analyze(a)) => prc_fmu::cli::analyze(&root, a),
         Some(Command::Study(a)) => prc_fmu::cli::study(&root, a),
         Some(Command::Sweep(a)) => prc_fmu::sweep::command(a),
+        Some(Command::Generate(a)) => prc_fmu::generate::generate(&root, &a).map(|files| {
+            for f in files {
+                println!("wrote {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }),
         Some(Command::Run(r)) => {
             let d = default_system(&root);
             // `run` without a file is the demo; its output name is results/demo.

@@ -77,6 +77,29 @@ pub fn package_all(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
 /// Build the given FMU crates (release) and package them into `out_dir`. The same build
 /// makes the isolation worker `target/release/fmi2-worker` (see `fmi2_host::isolated`).
 pub fn package(list: &[FmuCrate], root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
+    let release = build(list, root)?;
+    fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
+    let fmus = list
+        .iter()
+        .map(|f| {
+            package_as(
+                &Packaging {
+                    krate: f,
+                    model_identifier: f.model_identifier,
+                    resources: &[],
+                },
+                &release,
+                out_dir,
+            )
+        })
+        .collect::<Result<Vec<_>>>()?;
+    fs::remove_dir_all(out_dir.join(".stage")).ok();
+    Ok(fmus)
+}
+
+/// `cargo build --release` of the given FMU crates (and the isolation worker); the
+/// folder of the built libraries and binaries.
+pub fn build(list: &[FmuCrate], root: &Path) -> Result<PathBuf> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(&cargo);
     cmd.current_dir(root)
@@ -90,34 +113,53 @@ pub fn package(list: &[FmuCrate], root: &Path, out_dir: &Path) -> Result<Vec<Pat
     if !status.success() {
         bail!("building the FMU crates failed ({status})");
     }
-    let release = target_dir(root).join("release");
-    fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
-    let fmus = list
-        .iter()
-        .map(|f| package_one(f, &release, out_dir))
-        .collect::<Result<Vec<_>>>()?;
-    fs::remove_dir_all(out_dir.join(".stage")).ok();
-    Ok(fmus)
+    Ok(target_dir(root).join("release"))
 }
 
-fn package_one(f: &FmuCrate, release: &Path, out_dir: &Path) -> Result<PathBuf> {
-    let stage = out_dir.join(".stage").join(f.model_identifier);
+/// One archive to write from an FMU crate's build: under `model_identifier` (the
+/// archive's and the binary's name; FMI 2.0 exports carry no prefix, so a renamed copy
+/// of the library is that FMU's binary), with `resources` (name, bytes) put into
+/// `resources/` before the crate's file writer runs, which then builds the
+/// modelDescription from them (a generated FMU's `generated.toml` and model).
+#[derive(Clone, Copy, Debug)]
+pub struct Packaging<'a> {
+    /// The crate.
+    pub krate: &'a FmuCrate,
+    /// The modelIdentifier.
+    pub model_identifier: &'a str,
+    /// Files for `resources/`.
+    pub resources: &'a [(String, Vec<u8>)],
+}
+
+/// Write `out_dir/<modelIdentifier>.fmu` from the build in `release`.
+pub fn package_as(job: &Packaging<'_>, release: &Path, out_dir: &Path) -> Result<PathBuf> {
+    let f = job.krate;
+    let stage = out_dir.join(".stage").join(job.model_identifier);
     if stage.exists() {
         fs::remove_dir_all(&stage).with_context(|| format!("cannot clear {}", stage.display()))?;
     }
     let bin_dir = stage.join("binaries").join("linux64");
     fs::create_dir_all(&bin_dir)?;
-    let status = Command::new(release.join(f.files_bin))
-        .arg(&stage)
+    let mut files = Command::new(release.join(f.files_bin));
+    files.arg(&stage);
+    if !job.resources.is_empty() {
+        let res = stage.join("resources");
+        fs::create_dir_all(&res)?;
+        for (name, bytes) in job.resources {
+            fs::write(res.join(name), bytes)?;
+        }
+        files.arg(&res);
+    }
+    let status = files
         .status()
         .with_context(|| format!("cannot run {}", f.files_bin))?;
     if !status.success() {
         bail!("{} failed ({status})", f.files_bin);
     }
     let so = release.join(format!("lib{}.so", f.lib));
-    fs::copy(&so, bin_dir.join(format!("{}.so", f.model_identifier)))
+    fs::copy(&so, bin_dir.join(format!("{}.so", job.model_identifier)))
         .with_context(|| format!("cannot copy {}", so.display()))?;
-    let fmu = out_dir.join(format!("{}.fmu", f.model_identifier));
+    let fmu = out_dir.join(format!("{}.fmu", job.model_identifier));
     zip_dir(&stage, &fmu)?;
     fs::remove_dir_all(&stage).ok();
     Ok(fmu)

@@ -1,5 +1,6 @@
 //! `target/fmu/ArmPrc.ssp`: the closed loop (ArmPlant + PrcController) as an SSP 1.0
-//! package (System Structure and Parameterization), for any tool that imports SSP.
+//! package (System Structure and Parameterization), for any tool that imports SSP; the
+//! same writer makes `<NAME>.ssp` of a generated pair ([`ClosedLoop`], [`write_loop`]).
 //!
 //! The archive holds `SystemStructure.ssd` (both components, their connectors, the four
 //! connections of the loop, the default experiment 0 … 60 s), the two FMUs in
@@ -51,27 +52,72 @@ pub const SET_PARAMETERS: &[&str] = &[
     "reference_source",
 ];
 
-/// One connector of a component: a variable that a connection uses or that a user reads.
-const ARM_CONNECTORS: &[&str] = &["u1", "u2", "y1", "y2"];
-const PRC_CONNECTORS: &[&str] = &[
-    "y1",
-    "y2",
-    "u1",
-    "u2",
-    "r1",
-    "r2",
-    "mu1",
-    "mu2",
-    "qp_status",
-];
+/// A closed loop of a plant and a controller FMU of this project, with p outputs and m
+/// inputs: the shipped ArmPlant + PrcController ([`ClosedLoop::arm`]) or a pair written
+/// by `prc-fmu generate`.
+#[derive(Clone, Debug)]
+pub struct ClosedLoop {
+    /// The system's name (`ArmPrc`; the archive is `<name>.ssp`).
+    pub name: String,
+    /// Its description.
+    pub description: String,
+    /// The plant's component name (its modelIdentifier).
+    pub plant: String,
+    /// The controller's component name (its modelIdentifier).
+    pub controller: String,
+    /// Outputs p.
+    pub p: usize,
+    /// Inputs m.
+    pub m: usize,
+    /// The default experiment's stop time [s].
+    pub stop_time: f64,
+}
 
-/// The loop: (from component, variable, to component, variable).
-pub const CONNECTIONS: &[(&str, &str, &str, &str)] = &[
-    ("ArmPlant", "y1", "PrcController", "y1"),
-    ("ArmPlant", "y2", "PrcController", "y2"),
-    ("PrcController", "u1", "ArmPlant", "u1"),
-    ("PrcController", "u2", "ArmPlant", "u2"),
-];
+fn channels(prefix: &str, n: usize) -> impl Iterator<Item = String> + '_ {
+    (1..=n).map(move |i| format!("{prefix}{i}"))
+}
+
+impl ClosedLoop {
+    /// ArmPlant + PrcController, 0 … 60 s.
+    pub fn arm() -> ClosedLoop {
+        ClosedLoop {
+            name: "ArmPrc".into(),
+            description:
+                "Two-joint robot arm in closed loop with the predictive repetitive controller"
+                    .into(),
+            plant: "ArmPlant".into(),
+            controller: "PrcController".into(),
+            p: 2,
+            m: 2,
+            stop_time: 60.0,
+        }
+    }
+
+    /// The plant's connectors: u1…um, y1…yp.
+    pub fn plant_connectors(&self) -> Vec<String> {
+        channels("u", self.m).chain(channels("y", self.p)).collect()
+    }
+
+    /// The controller's connectors: y, u, r, mu, qp_status.
+    pub fn controller_connectors(&self) -> Vec<String> {
+        channels("y", self.p)
+            .chain(channels("u", self.m))
+            .chain(channels("r", self.p))
+            .chain(channels("mu", self.m))
+            .chain(std::iter::once("qp_status".to_string()))
+            .collect()
+    }
+
+    /// The loop: (from component, variable, to component, variable), y_i → controller,
+    /// then u_j → plant.
+    pub fn connections(&self) -> Vec<(String, String, String, String)> {
+        let (pl, c) = (&self.plant, &self.controller);
+        channels("y", self.p)
+            .map(|y| (pl.clone(), y.clone(), c.clone(), y))
+            .chain(channels("u", self.m).map(|u| (c.clone(), u.clone(), pl.clone(), u)))
+            .collect()
+    }
+}
 
 /// A typed parameter value, written as its SSV element.
 #[derive(Clone, Debug, PartialEq)]
@@ -167,9 +213,9 @@ fn real_text(x: f64) -> String {
     format!("{x:?}")
 }
 
-/// The `.ssv` file of a parameter set; names are `PrcController.<variable>` (bound to
+/// The `.ssv` file of a parameter set; names are `<controller>.<variable>` (bound to
 /// the top-level system).
-pub fn ssv_xml(set: &ParameterSet) -> io::Result<Vec<u8>> {
+pub fn ssv_xml(set: &ParameterSet, controller: &str) -> io::Result<Vec<u8>> {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     decl(&mut w)?;
     w.create_element("ssv:ParameterSet")
@@ -185,7 +231,7 @@ pub fn ssv_xml(set: &ParameterSet) -> io::Result<Vec<u8>> {
             w.create_element("ssv:Parameters")
                 .write_inner_content(|w| {
                     for (name, value) in &set.values {
-                        let full = format!("PrcController.{name}");
+                        let full = format!("{controller}.{name}");
                         w.create_element("ssv:Parameter")
                             .with_attribute(("name", full.as_str()))
                             .write_inner_content(|w| {
@@ -227,11 +273,12 @@ fn connectors(
     w: &mut Writer<Vec<u8>>,
     comp: &str,
     info: &ModelInfo,
-    names: &[&str],
+    names: &[String],
 ) -> io::Result<()> {
     w.create_element("ssd:Connectors")
         .write_inner_content(|w| {
-            for &name in names {
+            for name in names {
+                let name = name.as_str();
                 let v = info.var(name).ok_or_else(|| {
                     io::Error::other(format!("{comp} has no variable {name} for a connector"))
                 })?;
@@ -250,7 +297,12 @@ fn connectors(
 
 /// `SystemStructure.ssd`: the loop, the binding of `bound` (a file in `resources/`), the
 /// default experiment.
-pub fn ssd_xml(plant: &ModelInfo, controller: &ModelInfo, bound: &str) -> io::Result<Vec<u8>> {
+pub fn ssd_xml(
+    lp: &ClosedLoop,
+    plant: &ModelInfo,
+    controller: &ModelInfo,
+    bound: &str,
+) -> io::Result<Vec<u8>> {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     decl(&mut w)?;
     let tool = generation_tool();
@@ -259,16 +311,13 @@ pub fn ssd_xml(plant: &ModelInfo, controller: &ModelInfo, bound: &str) -> io::Re
             ("xmlns:ssc", NS_SSC),
             ("xmlns:ssd", NS_SSD),
             ("version", "1.0"),
-            ("name", "ArmPrc"),
-            (
-                "description",
-                "Two-joint robot arm in closed loop with the predictive repetitive controller",
-            ),
+            ("name", lp.name.as_str()),
+            ("description", lp.description.as_str()),
             ("generationTool", tool.as_str()),
         ])
         .write_inner_content(|w| {
             w.create_element("ssd:System")
-                .with_attribute(("name", "ArmPrc"))
+                .with_attribute(("name", lp.name.as_str()))
                 .write_inner_content(|w| {
                     w.create_element("ssd:ParameterBindings")
                         .write_inner_content(|w| {
@@ -280,8 +329,12 @@ pub fn ssd_xml(plant: &ModelInfo, controller: &ModelInfo, bound: &str) -> io::Re
                         })?;
                     w.create_element("ssd:Elements").write_inner_content(|w| {
                         for (name, info, conns) in [
-                            ("ArmPlant", plant, ARM_CONNECTORS),
-                            ("PrcController", controller, PRC_CONNECTORS),
+                            (lp.plant.as_str(), plant, lp.plant_connectors()),
+                            (
+                                lp.controller.as_str(),
+                                controller,
+                                lp.controller_connectors(),
+                            ),
                         ] {
                             let src = format!("resources/{name}.fmu");
                             w.create_element("ssd:Component")
@@ -290,19 +343,19 @@ pub fn ssd_xml(plant: &ModelInfo, controller: &ModelInfo, bound: &str) -> io::Re
                                     ("type", "application/x-fmu-sharedlibrary"),
                                     ("source", src.as_str()),
                                 ])
-                                .write_inner_content(|w| connectors(w, name, info, conns))?;
+                                .write_inner_content(|w| connectors(w, name, info, &conns))?;
                         }
                         Ok(())
                     })?;
                     w.create_element("ssd:Connections")
                         .write_inner_content(|w| {
-                            for &(a, ac, b, bc) in CONNECTIONS {
+                            for (a, ac, b, bc) in lp.connections() {
                                 w.create_element("ssd:Connection")
                                     .with_attributes([
-                                        ("startElement", a),
-                                        ("startConnector", ac),
-                                        ("endElement", b),
-                                        ("endConnector", bc),
+                                        ("startElement", a.as_str()),
+                                        ("startConnector", ac.as_str()),
+                                        ("endElement", b.as_str()),
+                                        ("endConnector", bc.as_str()),
                                     ])
                                     .write_empty()?;
                             }
@@ -310,8 +363,9 @@ pub fn ssd_xml(plant: &ModelInfo, controller: &ModelInfo, bound: &str) -> io::Re
                         })?;
                     Ok(())
                 })?;
+            let stop = real_text(lp.stop_time);
             w.create_element("ssd:DefaultExperiment")
-                .with_attributes([("startTime", "0.0"), ("stopTime", "60.0")])
+                .with_attributes([("startTime", "0.0"), ("stopTime", stop.as_str())])
                 .write_empty()?;
             Ok(())
         })?;
@@ -323,17 +377,28 @@ pub fn ssd_xml(plant: &ModelInfo, controller: &ModelInfo, bound: &str) -> io::Re
 /// Write `out_dir/ArmPrc.ssp` from the packaged FMUs in `out_dir` and the robust
 /// configuration in `root/systems/robust.toml`.
 pub fn write_ssp(root: &Path, out_dir: &Path) -> Result<PathBuf> {
-    let plant_fmu = out_dir.join("ArmPlant.fmu");
-    let ctrl_fmu = out_dir.join("PrcController.fmu");
-    let plant = ModelInfo::from_fmu(&plant_fmu)?;
-    let controller = ModelInfo::from_fmu(&ctrl_fmu)?;
-    let table1 = table1(&controller)?;
+    let lp = ClosedLoop::arm();
     let robust_path = root.join("systems").join("robust.toml");
     let robust_text = fs::read_to_string(&robust_path)
         .with_context(|| format!("cannot read {}", robust_path.display()))?;
-    let robust = from_system_file(&table1, "robust", &robust_text)?;
+    write_loop(&lp, out_dir, Some(&robust_text))
+}
 
-    let stage = out_dir.join(".stage").join("ArmPrc");
+/// Write `out_dir/<name>.ssp` for the loop `lp` from its two FMUs in `out_dir`: the
+/// controller's defaults as the bound set `Table1`, and, given a system file's text, its
+/// controller parameters as the set `robust`.
+pub fn write_loop(lp: &ClosedLoop, out_dir: &Path, robust: Option<&str>) -> Result<PathBuf> {
+    let plant_fmu = out_dir.join(format!("{}.fmu", lp.plant));
+    let ctrl_fmu = out_dir.join(format!("{}.fmu", lp.controller));
+    let plant = ModelInfo::from_fmu(&plant_fmu)?;
+    let controller = ModelInfo::from_fmu(&ctrl_fmu)?;
+    let table1 = table1(&controller)?;
+    let mut sets = vec![table1.clone()];
+    if let Some(text) = robust {
+        sets.push(from_system_file(&table1, "robust", text)?);
+    }
+
+    let stage = out_dir.join(".stage").join(&lp.name);
     if stage.exists() {
         fs::remove_dir_all(&stage).with_context(|| format!("cannot clear {}", stage.display()))?;
     }
@@ -342,14 +407,17 @@ pub fn write_ssp(root: &Path, out_dir: &Path) -> Result<PathBuf> {
     let bound = format!("{}.ssv", table1.name);
     fs::write(
         stage.join("SystemStructure.ssd"),
-        ssd_xml(&plant, &controller, &bound)?,
+        ssd_xml(lp, &plant, &controller, &bound)?,
     )?;
-    for set in [&table1, &robust] {
-        fs::write(res.join(format!("{}.ssv", set.name)), ssv_xml(set)?)?;
+    for set in &sets {
+        fs::write(
+            res.join(format!("{}.ssv", set.name)),
+            ssv_xml(set, &lp.controller)?,
+        )?;
     }
-    fs::copy(&plant_fmu, res.join("ArmPlant.fmu"))?;
-    fs::copy(&ctrl_fmu, res.join("PrcController.fmu"))?;
-    let ssp = out_dir.join(SSP_FILE);
+    fs::copy(&plant_fmu, res.join(format!("{}.fmu", lp.plant)))?;
+    fs::copy(&ctrl_fmu, res.join(format!("{}.fmu", lp.controller)))?;
+    let ssp = out_dir.join(format!("{}.ssp", lp.name));
     zip_dir(&stage, &ssp)?;
     fs::remove_dir_all(&stage).ok();
     Ok(ssp)

@@ -252,14 +252,23 @@ pub fn rest_drive(model: &BlockStateSpace, y_start: &[f64]) -> Result<Vec<f64>, 
         // Nothing to invert: zero drive holds zero outputs for any model.
         return Ok(vec![0.0; m]);
     }
-    if p != m {
+    if p > m {
         return Err(PlantError::AtRest(format!(
-            "the model is {p}×{m}; a nonzero y_start needs a square DC gain"
+            "the model is {p}×{m}; a nonzero y_start needs at least as many inputs as outputs"
         )));
     }
     let g = model
         .dc_gain()
         .map_err(|e| PlantError::AtRest(e.to_string()))?;
+    if p < m {
+        // Wide: the least-norm drive v* = Gᵀ (G Gᵀ)⁻¹ y_start, the one a wide controller
+        // applies at rest (prc::controller's design_for_plant).
+        let w = (&g * g.transpose())
+            .lu()
+            .solve(&DVector::from_column_slice(y_start))
+            .ok_or_else(|| PlantError::AtRest("G(0) G(0)^T is singular".into()))?;
+        return Ok((g.transpose() * w).iter().copied().collect());
+    }
     let v = g
         .lu()
         .solve(&DVector::from_column_slice(y_start))

@@ -17,6 +17,12 @@
 //! inputs or outputs the name is `G<i>_<j>` so that it stays unambiguous (see
 //! [`element_name`]). Every element must be present; unknown keys are errors,
 //! because a misspelt key would otherwise silently drop data.
+//!
+//! Instead of the elements a file may give a continuous state space in a table `[ss]`
+//! with `a`, `b`, `c` (and `d`, which must be zero), read into the same matrix of
+//! transfer functions ([`ss`]).
+
+mod ss;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -25,7 +31,7 @@ use thiserror::Error;
 use toml::{Table, Value};
 
 /// The embedded arm model of paper eq. (23) (docs/interface.md §2).
-const ARM_TOML: &str = include_str!("../../models/arm.toml");
+const ARM_TOML: &str = include_str!("../../../models/arm.toml");
 
 /// A SISO transfer function `b(s)/a(s)`, coefficients in descending powers of s.
 #[derive(Debug, Clone, PartialEq)]
@@ -404,6 +410,26 @@ impl TfModel {
         let outputs = names(&doc, "outputs")?;
         let (p, m) = (outputs.len(), inputs.len());
 
+        if let Some(value) = doc.get("ss") {
+            if let Some(key) = doc
+                .keys()
+                .find(|k| !matches!(k.as_str(), "name" | "inputs" | "outputs" | "ss"))
+            {
+                return Err(ModelError::invalid(
+                    key_name(key),
+                    Problem::UnknownKey(
+                        "a model with [ss] has only name, inputs, outputs and ss".into(),
+                    ),
+                ));
+            }
+            return Ok(TfModel {
+                name,
+                inputs,
+                outputs,
+                elements: ss::elements(value, p, m)?,
+            });
+        }
+
         let expected: Vec<String> = (0..p)
             .flat_map(|i| (0..m).map(move |j| element_name(i, j, p, m)))
             .collect();
@@ -420,7 +446,10 @@ impl TfModel {
                         expected.join(", ")
                     )
                 } else {
-                    format!("expected name, inputs, outputs, {}", expected.join(", "))
+                    format!(
+                        "expected name, inputs, outputs, ss or {}",
+                        expected.join(", ")
+                    )
                 };
                 return Err(ModelError::invalid(
                     key_name(key),

@@ -744,33 +744,27 @@ mod tests {
     #[test]
     fn shipped_value_references_are_the_table_positions() {
         let t = PrcController::info().variables;
-        for (name, r) in [
-            ("y2", Y2),
-            ("r2_ext", R2_EXT),
-            ("mu2", MU2),
-            ("qp_status", QP_STATUS),
-            ("reference_source", REFERENCE_SOURCE),
-            ("u2_max", U2_MAX),
-            ("du2_max", DU2_MAX),
-            ("y2_max", Y2_MAX),
-            ("model_file", MODEL_FILE),
-            ("observer", OBSERVER),
-        ] {
-            assert_eq!(fmu_gen::table::vr_of(t, name), Some(r), "{name}");
-        }
+        fmu_gen::table::assert_positions(
+            t,
+            &[
+                ("y2", Y2),
+                ("r2_ext", R2_EXT),
+                ("mu2", MU2),
+                ("qp_status", QP_STATUS),
+                ("reference_source", REFERENCE_SOURCE),
+                ("u2_max", U2_MAX),
+                ("du2_max", DU2_MAX),
+                ("y2_max", Y2_MAX),
+                ("model_file", MODEL_FILE),
+                ("observer", OBSERVER),
+            ],
+        );
         assert_eq!(t.len(), 43);
     }
 
     #[test]
     fn generated_tables_follow_the_model_dimensions() {
-        let model = |p: usize, m: usize| {
-            let mut t = TfModel::arm();
-            t.inputs = (1..=m).map(|j| format!("in{j}")).collect();
-            t.outputs = (1..=p).map(|i| format!("out{i}")).collect();
-            let el = prc::model::TransferFunction::new(vec![1.0], vec![1.0, 1.0]).unwrap();
-            t.elements = vec![vec![el; m]; p];
-            t
-        };
+        let model = fmu_gen::table::example_model;
         let words = |m: &'static TfModel| Words::Generated {
             model: m,
             model_file: "plant.toml",

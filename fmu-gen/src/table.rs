@@ -68,6 +68,26 @@ pub fn channel_vrs(table: &[Variable], prefix: &str, suffix: &str, n: usize) -> 
         .collect()
 }
 
+/// Asserts that each (name, value reference) pair is in `table` (for the FMU crates'
+/// tests of their shipped value references).
+pub fn assert_positions(table: &[Variable], expected: &[(&str, u32)]) {
+    for &(name, vr) in expected {
+        assert_eq!(vr_of(table, name), Some(vr), "{name}");
+    }
+}
+
+/// A p×m model of elements 1/(s + 1) with inputs `in1…` and outputs `out1…` (for the
+/// FMU crates' tests of tables of other sizes).
+pub fn example_model(p: usize, m: usize) -> prc::model::TfModel {
+    let el = prc::model::TransferFunction::new(vec![1.0], vec![1.0, 1.0]).expect("1/(s+1)");
+    prc::model::TfModel {
+        name: format!("{p}x{m} example"),
+        inputs: (1..=m).map(|j| format!("in{j}")).collect(),
+        outputs: (1..=p).map(|i| format!("out{i}")).collect(),
+        elements: vec![vec![el; m]; p],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -36,3 +36,22 @@ if [ "$status" -ne 0 ]; then
     exit "$status"
 fi
 echo "valgrind memcheck: no definitely lost bytes, no memory errors"
+
+# A generated FMU pair (prc-fmu generate, docs/own-plant.md): the 2x3 wide plant and its
+# controller in closed loop through the cosim master, for memory errors. Leaks are not
+# counted here: the master unloads the libraries, and a generated table (built at
+# fmi2Instantiate, kept in a static for the library's life) is then unreachable.
+gen=$(mktemp -d)
+trap 'rm -f "$log"; rm -rf "$gen"' EXIT
+cargo build --release -q -p prc-fmu -p cosim --bins
+target/release/prc-fmu generate --model models/examples/wide2x3.toml --name VgWide --out "$gen" >/dev/null
+status=0
+valgrind --errors-for-leak-kinds=none --error-exitcode=1 --num-callers=30 --log-file="$log" \
+    target/release/cosim run "$gen/VgWide.ssp" --stop-time 5 --plot none --out "$gen/run" >/dev/null || status=$?
+grep -E "ERROR SUMMARY" "$log" | sed 's/^==[0-9]*== */valgrind (generated VgWide pair): /'
+if [ "$status" -ne 0 ]; then
+    cat "$log"
+    echo "valgrind memcheck of the generated FMUs failed (exit $status)" >&2
+    exit "$status"
+fi
+echo "valgrind memcheck of a generated FMU pair: no memory errors"

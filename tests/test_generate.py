@@ -201,3 +201,69 @@ def test_tall_and_malformed_models_are_refused_naming_why(tmp_path):
     r = generate(bad, "Bad", tmp_path)
     assert r.returncode != 0 and "ss.d[0][0]" in r.stderr and "direct feedthrough" in r.stderr
     assert not (tmp_path / "BadPlant.fmu").exists()
+
+
+def _instantiate(unpacked, name):
+    from fmpy.fmi2 import FMU2Slave
+    md = unpacked.md
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=unpacked.dir,
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    slave.instantiate()
+    return slave
+
+
+def test_a_generated_fmu_refuses_resources_that_do_not_match_its_model_description(generated, tmp_path):
+    import shutil
+    plant, _ = generated["coupled3"]
+    for change in ["manifest removed", "another model"]:
+        copy = tmp_path / change.replace(" ", "_")
+        shutil.copytree(plant.dir, copy)
+        res = copy / "resources"
+        if change == "manifest removed":
+            (res / "generated.toml").unlink()
+        else:
+            shutil.copy(ROOT / "models" / "examples" / "servo.toml", res / "coupled3.toml")
+        fake = type("U", (), {"dir": str(copy), "md": plant.md})()
+        with pytest.raises(Exception):
+            _instantiate(fake, "mismatch")
+
+
+def test_generated_fmu_state_serialized_mid_run_reproduces_the_continuation(generated):
+    plant, ctrl = generated["wide2x3"]
+    pn, cn = plant.md.coSimulation.modelIdentifier, ctrl.md.coSimulation.modelIdentifier
+    u_vr = [ctrl.var[f"u{j}"].valueReference for j in (1, 2, 3)]
+    y_vr = [plant.var[f"y{i}"].valueReference for i in (1, 2)]
+
+    def start():
+        p, c = _instantiate(plant, pn), _instantiate(ctrl, cn)
+        for s in (p, c):
+            s.setupExperiment(startTime=0.0)
+            s.enterInitializationMode()
+            s.exitInitializationMode()
+        return p, c
+
+    def run(p, c, k0, k1):
+        ys = []
+        for k in range(k0, k1):
+            u, y = c.getReal(u_vr), p.getReal(y_vr)
+            p.setReal([plant.var[f"u{j}"].valueReference for j in (1, 2, 3)], u)
+            c.setReal([ctrl.var[f"y{i}"].valueReference for i in (1, 2)], y)
+            ys.append(y)
+            for s in (p, c):
+                s.doStep(currentCommunicationPoint=k * TS, communicationStepSize=TS)
+        return ys
+
+    p, c = start()
+    run(p, c, 0, 100)
+    saved = [s.serializeFMUstate(s.getFMUstate()) for s in (p, c)]
+    expected = run(p, c, 100, 200)
+    for s in (p, c):
+        s.terminate()
+        s.freeInstance()
+    p2, c2 = start()
+    for s, blob in zip((p2, c2), saved):
+        s.setFMUstate(s.deSerializeFMUstate(blob))
+    assert run(p2, c2, 100, 200) == expected
+    for s in (p2, c2):
+        s.terminate()
+        s.freeInstance()

@@ -203,12 +203,24 @@ def test_tall_and_malformed_models_are_refused_naming_why(tmp_path):
     assert not (tmp_path / "BadPlant.fmu").exists()
 
 
+# fmpy's native logger proxy keeps a pointer to the last recorder's callback: recorders
+# are kept for the whole session so that no FMU ever logs into a freed one.
+_RECORDERS = []
+
+
 def _instantiate(unpacked, name):
+    """An fmpy instance with a recorder of its log messages (`.log.text()`)."""
     from fmpy.fmi2 import FMU2Slave
+    from fmu_helpers import LogRecorder
     md = unpacked.md
     slave = FMU2Slave(guid=md.guid, unzipDirectory=unpacked.dir,
                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    slave.instantiate()
+    slave.log = LogRecorder()
+    _RECORDERS.append(slave.log)
+    try:
+        slave.instantiate(callbacks=slave.log.callbacks)
+    except Exception as e:
+        raise RuntimeError(slave.log.text()) from e
     return slave
 
 
@@ -224,7 +236,7 @@ def test_a_generated_fmu_refuses_resources_that_do_not_match_its_model_descripti
         else:
             shutil.copy(ROOT / "models" / "examples" / "servo.toml", res / "coupled3.toml")
         fake = type("U", (), {"dir": str(copy), "md": plant.md})()
-        with pytest.raises(Exception):
+        with pytest.raises(RuntimeError, match="does not match this binary's GUID|one column per output"):
             _instantiate(fake, "mismatch")
 
 

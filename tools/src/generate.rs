@@ -161,9 +161,26 @@ fn resources(plan: &Plan, identifier: &str) -> Vec<(String, Vec<u8>)> {
 pub fn generate(root: &Path, args: &GenerateArgs) -> Result<Vec<PathBuf>> {
     let plan = plan(args)?;
     let out = root.join(&args.out);
+    let lp = &plan.closed_loop;
+    let shipped_dir = package::target_dir(root).join("fmu");
+    let same = |a: &Path, b: &Path| match (fs::canonicalize(a), fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    };
+    if same(&out, &shipped_dir)
+        && let Some(f) = FMUS
+            .iter()
+            .find(|f| f.model_identifier == lp.plant || f.model_identifier == lp.controller)
+    {
+        bail!(
+            "--name {}: {}.fmu would replace the shipped FMU in {}; choose another --name or an --out folder",
+            args.name,
+            f.model_identifier,
+            out.display()
+        );
+    }
     let release = package::build(FMUS, root)?;
     fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    let lp = &plan.closed_loop;
     let mut written = Vec::new();
     for (krate, identifier) in [(&FMUS[0], &lp.plant), (&FMUS[1], &lp.controller)] {
         let files = resources(&plan, identifier);

@@ -265,6 +265,15 @@ mod tests {
         .unwrap();
         let e = format!("{:#}", plan(&args(&bad, "Bad")).unwrap_err());
         assert!(e.contains("G11.num[1]: not a number"), "{e}");
+        // Into the packaging folder, a name that makes a shipped identifier is refused
+        // (before anything is built).
+        let mut a = args(&arm, "Prc");
+        a.out = package::target_dir(&root()).join("fmu");
+        let e = generate(&root(), &a).unwrap_err().to_string();
+        assert!(
+            e.contains("PrcController.fmu would replace the shipped FMU"),
+            "{e}"
+        );
         let mut a = args(&arm, "Arm");
         a.reference = Some(root().join("models/arm_period.csv"));
         let p = plan(&a).unwrap();

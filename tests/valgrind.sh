@@ -21,37 +21,40 @@ done
 cargo build --release -q -p fmu-conformance --bin fmu-leakcheck
 
 log=$(mktemp)
-trap 'rm -f "$log"' EXIT
+gen=$(mktemp -d)
+trap 'rm -f "$log"; rm -rf "$gen"' EXIT
+
+# memcheck WHAT VALGRIND-OPTIONS... -- COMMAND...: valgrind's summary lines, the whole log
+# and exit status on failure.
+memcheck() {
+    local what=$1
+    shift
+    local opts=()
+    while [ "$1" != "--" ]; do opts+=("$1"); shift; done
+    shift
+    local status=0
+    valgrind "${opts[@]}" --error-exitcode=1 --num-callers=30 --log-file="$log" "$@" >/dev/null || status=$?
+    grep -E "definitely lost|ERROR SUMMARY" "$log" | sed "s/^==[0-9]*== */valgrind ($what): /"
+    if [ "$status" -ne 0 ]; then
+        cat "$log"
+        echo "valgrind memcheck of $what failed (exit $status)" >&2
+        exit "$status"
+    fi
+}
+
 # The libraries stay loaded until the process ends (no dlclose), so valgrind can name
 # the FMUs' functions and what their Rust runtime keeps in statics counts as reachable
 # (see README, Reliability).
-status=0
-FMU_LEAKCHECK_KEEP_LOADED=1 valgrind --leak-check=full --errors-for-leak-kinds=definite \
-    --error-exitcode=1 --num-callers=30 --log-file="$log" \
-    target/release/fmu-leakcheck "${1:-400}" || status=$?
-grep -E "definitely lost|ERROR SUMMARY" "$log" | sed 's/^==[0-9]*== */valgrind: /'
-if [ "$status" -ne 0 ]; then
-    cat "$log"
-    echo "valgrind memcheck failed (exit $status)" >&2
-    exit "$status"
-fi
+FMU_LEAKCHECK_KEEP_LOADED=1 memcheck "shipped FMUs" --leak-check=full --errors-for-leak-kinds=definite \
+    -- target/release/fmu-leakcheck "${1:-400}"
 echo "valgrind memcheck: no definitely lost bytes, no memory errors"
 
 # A generated FMU pair (prc-fmu generate, docs/own-plant.md): the 2x3 wide plant and its
 # controller in closed loop through the cosim master, for memory errors. Leaks are not
 # counted here: the master unloads the libraries, and a generated table (built at
 # fmi2Instantiate, kept in a static for the library's life) is then unreachable.
-gen=$(mktemp -d)
-trap 'rm -f "$log"; rm -rf "$gen"' EXIT
 cargo build --release -q -p prc-fmu -p cosim --bins
 target/release/prc-fmu generate --model models/examples/wide2x3.toml --name VgWide --out "$gen" >/dev/null
-status=0
-valgrind --errors-for-leak-kinds=none --error-exitcode=1 --num-callers=30 --log-file="$log" \
-    target/release/cosim run "$gen/VgWide.ssp" --stop-time 5 --plot none --out "$gen/run" >/dev/null || status=$?
-grep -E "ERROR SUMMARY" "$log" | sed 's/^==[0-9]*== */valgrind (generated VgWide pair): /'
-if [ "$status" -ne 0 ]; then
-    cat "$log"
-    echo "valgrind memcheck of the generated FMUs failed (exit $status)" >&2
-    exit "$status"
-fi
+memcheck "generated VgWide pair" --errors-for-leak-kinds=none \
+    -- target/release/cosim run "$gen/VgWide.ssp" --stop-time 5 --plot none --out "$gen/run"
 echo "valgrind memcheck of a generated FMU pair: no memory errors"

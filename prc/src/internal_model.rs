@@ -185,6 +185,20 @@ impl InternalModel {
         self.gamma() * self.m
     }
 
+    /// The map from ξ(k) to the predicted disturbance µ(k + i) = Cd·Adⁱ·ξ(k) over `moves`
+    /// moves, stacked: block row i is Cd·Adⁱ (moves·m × γ·m). The constrained move limits
+    /// u = ũ − µ on every move, so it needs µ ahead.
+    pub fn disturbance_prediction(&self, moves: usize) -> DMatrix<f64> {
+        let (m, dim) = (self.cd.nrows(), self.dim());
+        let mut map = DMatrix::zeros(moves * m, dim);
+        let mut cd_ad = self.cd.clone();
+        for i in 0..moves {
+            map.view_mut((i * m, 0), (m, dim)).copy_from(&cd_ad);
+            cd_ad = &cd_ad * &self.ad;
+        }
+        map
+    }
+
     /// ξ* of the at-rest start (TRAJECTORY.md "Initial condition"): Cd ξ* = −u* and
     /// Ad ξ* = ξ*, so the estimated disturbance is a constant −u* that the MPC
     /// compensates exactly with u = ũ − µ̂ = u*. Companion: every block is −u*; modal:
@@ -214,6 +228,27 @@ mod tests {
         let mut v: Vec<f64> = a.complex_eigenvalues().iter().map(|z| z.norm()).collect();
         v.sort_by(f64::total_cmp);
         v
+    }
+
+    #[test]
+    fn the_predicted_disturbance_repeats_every_period() {
+        // Every mode of D(z⁻¹) is a harmonic of the period N, so Adᴺ = I and the predicted
+        // µ(k + i) = Cd Adⁱ ξ(k) is N-periodic in i; the first block is Cd itself.
+        let (n, m) = (10, 2);
+        for form in [InternalModelForm::Companion, InternalModelForm::Modal] {
+            let im = InternalModel::new(form, 2, n, m).unwrap();
+            let map = im.disturbance_prediction(n + 3);
+            assert_eq!(map.shape(), ((n + 3) * m, im.dim()));
+            assert_eq!(map.rows(0, m), im.cd.rows(0, m));
+            for i in 0..3 {
+                let d = (map.rows(i * m, m) - map.rows((i + n) * m, m)).abs().max();
+                assert!(
+                    d < 1e-9,
+                    "{form:?}: block {i} and {} differ by {d:e}",
+                    i + n
+                );
+            }
+        }
     }
 
     #[test]

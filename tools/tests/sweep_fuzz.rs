@@ -13,133 +13,63 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
-use fmi2_testkit::fuzz::{self, mutate, ops, soup};
+use fmi2_testkit::fuzz;
 use prc_fmu::sweep::spec;
 use proptest::prelude::*;
 
 const ARM: &str = include_str!("../../modelDescription/ArmPlant.xml");
 const PRC: &str = include_str!("../../modelDescription/PrcController.xml");
 
-const BASE: &str = r#"name = "base"
-stop = 2.0
-step = 0.05
-connections = [
-    "ArmPlant.y1 -> PrcController.y1",
-    "ArmPlant.y2 -> PrcController.y2",
-    "PrcController.u1 -> ArmPlant.u1",
-    "PrcController.u2 -> ArmPlant.u2",
-]
+/// The base system of the sweep: ArmPlant and PrcController in a loop.
+const BASE: &str = include_str!("data/base.toml");
 
-[[components]]
-name = "ArmPlant"
-fmu = "ArmPlant.fmu"
+/// A valid sweep file using every section.
+const SEED: &str = include_str!("data/sweep.toml");
 
-[[components]]
-name = "PrcController"
-fmu = "PrcController.fmu"
-"#;
-
-const SEED: &str = r#"system = "base.toml"
-stop = 2.0
-timeout_s = 30
-
-[set]
-"ArmPlant.noise_std" = 0.1
-
-[axes]
-"PrcController.rob" = [1e3, 1e4, 1e5]
-"ArmPlant.noise_seed" = { from = 1, to = 4 }
-"ArmPlant.gain2" = { from = 0.9, to = 1.1, num = 3 }
-
-[monte_carlo]
-runs = 3
-seed = 7
-"ArmPlant.gain1" = { uniform = [0.9, 1.1] }
-"ArmPlant.dead_time" = { log_uniform = [1e-4, 1e-2] }
-"ArmPlant.y1_start" = { normal = [0.0, 1.0] }
-
-[divergence]
-growth = 2.0
-floor = 1e-6
-
-[plot]
-x = "PrcController.rob"
-series = "ArmPlant.noise_seed"
-metric = "rms_last"
-"#;
-
-const TOKENS: &[&str] = &[
-    "[",
-    "]",
-    "{",
-    "}",
-    "\"",
-    "'",
-    "=",
-    ",",
-    "\n",
-    ".",
-    "#",
-    " ",
-    "0",
-    "-1",
-    "1e308",
-    "1e-320",
-    "nan",
-    "inf",
-    "-inf",
-    "9223372036854775807",
-    "10000001",
-    "\"\"\"",
-    "\\u0000",
-    "\\",
-    "[set]",
-    "[axes]",
-    "[monte_carlo]",
-    "[divergence]",
-    "[plot]",
-    "[[axes]]",
-    "system",
-    "stop",
-    "timeout_s",
-    "runs",
-    "seed",
-    "from",
-    "to",
-    "num",
-    "step",
-    "log",
-    "true",
-    "uniform",
-    "normal",
-    "log_uniform",
-    "growth",
-    "floor",
-    "metric",
-    "series",
-    "\"max_last\"",
-    "\"ArmPlant.gain1\"",
-    "\"PrcController.Np\"",
-    "\"PrcController.start_at_rest\"",
-    "\"PrcController.model_file\"",
-    "\"PrcController.n_states\"",
-    "\"ArmPlant.y1\"",
-    "\"Nobody.x\"",
-    "\"nodot\"",
-    "\"base.toml\"",
-    "\"ArmPlant.fmu\"",
-    "\"/\"",
-    "1979-05-27T07:32:00Z",
-    "\t",
-    "é",
-    "\u{0}",
-    "\r\n",
-    "_",
-    "+",
-];
+/// The format's keys and values after TOML's own tokens.
+fn tokens() -> Vec<&'static str> {
+    fuzz::toml_tokens(&[
+        "9223372036854775807",
+        "10000001",
+        "[set]",
+        "[axes]",
+        "[monte_carlo]",
+        "[divergence]",
+        "[plot]",
+        "[[axes]]",
+        "system",
+        "stop",
+        "timeout_s",
+        "runs",
+        "seed",
+        "from",
+        "to",
+        "num",
+        "step",
+        "log",
+        "uniform",
+        "normal",
+        "log_uniform",
+        "growth",
+        "floor",
+        "metric",
+        "series",
+        "\"max_last\"",
+        "\"ArmPlant.gain1\"",
+        "\"PrcController.Np\"",
+        "\"PrcController.start_at_rest\"",
+        "\"PrcController.model_file\"",
+        "\"PrcController.n_states\"",
+        "\"ArmPlant.y1\"",
+        "\"Nobody.x\"",
+        "\"nodot\"",
+        "\"base.toml\"",
+        "\"ArmPlant.fmu\"",
+        "\"/\"",
+    ])
+}
 
 /// The folder of the sweep file: the base system and its stub FMUs.
 fn dir() -> &'static Path {
@@ -174,17 +104,7 @@ fn names_a_place(p: &str) -> bool {
     else {
         return false;
     };
-    if let Some(rest) = rest.strip_prefix(':') {
-        let mut it = rest.splitn(3, ':');
-        let line = it.next().is_some_and(|l| l.parse::<usize>().is_ok());
-        let col = it.next().is_some_and(|c| c.parse::<usize>().is_ok());
-        if line && col {
-            return true;
-        }
-        // The file as a whole: the message names the key.
-        return rest.starts_with(' ') && (rest.contains('`') || rest.contains('"'));
-    }
-    false
+    rest.strip_prefix(':').is_some_and(fuzz::names_toml_place)
 }
 
 /// One case; `Ok(true)` if it was accepted.
@@ -207,21 +127,10 @@ fn case(text: &str) -> Result<bool, TestCaseError> {
 
 /// Run `cases`; (cases, accepted).
 fn fuzz(cases: u32) -> (u32, u32) {
-    let ok = AtomicU32::new(0);
-    let mut runner = fuzz::runner(cases);
-    runner
-        .run(
-            &prop_oneof![
-                3 => ops(10).prop_map(|o| mutate(SEED, TOKENS, &o)),
-                1 => prop::collection::vec(any::<usize>(), 0..60).prop_map(|p| soup(TOKENS, &p)),
-            ],
-            |text| {
-                ok.fetch_add(u32::from(case(&text)?), Ordering::Relaxed);
-                Ok(())
-            },
-        )
-        .unwrap();
-    (cases, ok.load(Ordering::Relaxed))
+    (
+        cases,
+        fuzz::count_accepted(cases, fuzz::texts(SEED, tokens(), 10), |t| case(t)),
+    )
 }
 
 #[test]
@@ -252,41 +161,22 @@ fn hundred_thousand_cases() {
 
 #[test]
 fn deep_nesting_is_an_error_not_a_stack_overflow() {
-    let n = 10_000;
-    for (what, text) in [
-        (
-            "10 000 nested arrays",
-            format!(
-                "system = \"base.toml\"\n[axes]\n\"ArmPlant.gain1\" = {}{}\n",
-                "[".repeat(n),
-                "]".repeat(n)
-            ),
-        ),
-        (
-            "10 000 nested inline tables",
-            format!(
-                "system = \"base.toml\"\n[axes]\n\"ArmPlant.gain1\" = {}1{}\n",
-                "{ a = ".repeat(n),
-                " }".repeat(n)
-            ),
-        ),
-        (
-            "a 10 000-part dotted key",
-            format!(
-                "system = \"base.toml\"\n[set]\n{} = 1\n",
-                vec!["a"; n].join(".")
-            ),
-        ),
-    ] {
+    for (what, deep) in fuzz::deep_toml(10_000) {
+        // Values go to an axis, the key to [set].
+        let text = if what.starts_with("a dotted key") {
+            format!("system = \"base.toml\"\n[set]\n{deep} = 1\n")
+        } else {
+            format!("system = \"base.toml\"\n[axes]\n\"ArmPlant.gain1\" = {deep}\n")
+        };
         let t0 = Instant::now();
         let e = parse(&text).expect_err(what);
         assert!(
             t0.elapsed() < Duration::from_secs(5),
-            "{what}: {:?}",
+            "10 000 {what}: {:?}",
             t0.elapsed()
         );
         for p in &e.problems {
-            assert!(names_a_place(p), "{what}: {p}");
+            assert!(names_a_place(p), "10 000 {what}: {p}");
         }
     }
 }

@@ -52,6 +52,28 @@ pub struct Plan {
     pub reference: Option<(String, String, PeriodReference)>,
     /// The loop (names, dimensions, stop time).
     pub closed_loop: ClosedLoop,
+    /// Why the controller cannot be designed with its default parameters, if so (the
+    /// FMUs are still written: other parameters may work; `generate` warns).
+    pub design_warning: Option<String>,
+}
+
+/// The design the generated controller makes at initialization with its defaults (Ts and
+/// period from the reference), tried here so that a model it cannot control is reported
+/// at generation, not first at a user's fmi2ExitInitializationMode.
+fn try_design(model: &TfModel, reference: Option<&PeriodReference>) -> Option<String> {
+    use prc::controller::{Controller, ControllerConfig, Reference};
+    let mut config = ControllerConfig::default();
+    let p = model.n_outputs();
+    let result = match reference {
+        Some(r) => {
+            config.ts = r.ts;
+            config.period = r.period();
+            let known = |k: u64, out: &mut [f64]| r.at(k, out);
+            Controller::design_for_plant(model, &config, Reference::Known(&known))
+        }
+        None => Controller::design_for_plant(model, &config, Reference::Initial(&vec![0.0; p])),
+    };
+    result.err().map(|e| e.to_string())
 }
 
 /// A name FMI accepts as a modelIdentifier prefix: a C identifier.
@@ -125,12 +147,14 @@ pub fn plan(args: &GenerateArgs) -> Result<Plan> {
         m,
         stop_time,
     };
+    let design_warning = try_design(&model, reference.as_ref().map(|(_, _, r)| r));
     Ok(Plan {
         model,
         model_file,
         model_text,
         reference,
         closed_loop,
+        design_warning,
     })
 }
 
@@ -160,6 +184,12 @@ fn resources(plan: &Plan, identifier: &str) -> Vec<(String, Vec<u8>)> {
 /// Builds the FMU crates and writes the two FMUs and the SSP into `root/args.out`.
 pub fn generate(root: &Path, args: &GenerateArgs) -> Result<Vec<PathBuf>> {
     let plan = plan(args)?;
+    if let Some(why) = &plan.design_warning {
+        eprintln!(
+            "warning: with its default parameters the controller cannot be designed for {}: {why}; the FMUs are written, set other parameters before initialization",
+            args.model.display()
+        );
+    }
     let out = root.join(&args.out);
     let lp = &plan.closed_loop;
     let shipped_dir = package::target_dir(root).join("fmu");
@@ -241,6 +271,20 @@ mod tests {
     }
 
     #[test]
+    fn a_model_the_controller_cannot_design_for_is_reported() {
+        // A pure integrator has no DC gain: the at-rest start u* = G(1)^-1 r(0) fails.
+        let dir = tempfile::tempdir().unwrap();
+        let model = dir.path().join("integrator.toml");
+        fs::write(
+            &model,
+            "inputs = [\"u\"]\noutputs = [\"y\"]\n[G11]\nnum = [1]\nden = [1, 0]\n",
+        )
+        .unwrap();
+        let why = plan(&args(&model, "Int")).unwrap().design_warning.unwrap();
+        assert!(why.contains("DC gain"), "{why}");
+    }
+
+    #[test]
     fn tall_plants_names_and_malformed_models_are_refused_before_building() {
         let dir = tempfile::tempdir().unwrap();
         let tall = dir.path().join("tall.toml");
@@ -277,6 +321,7 @@ mod tests {
         let mut a = args(&arm, "Arm");
         a.reference = Some(root().join("models/arm_period.csv"));
         let p = plan(&a).unwrap();
+        assert_eq!(p.design_warning, None);
         assert_eq!((p.closed_loop.p, p.closed_loop.m), (2, 2));
         assert_eq!(p.closed_loop.stop_time, 60.0);
         assert_eq!(p.closed_loop.controller, "ArmController");

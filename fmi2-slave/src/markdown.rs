@@ -1,5 +1,5 @@
-//! The variable table as Markdown, for docs/fmus.md: generated from the same
-//! [`ModelInfo`] as the XML, and checked against docs/fmus.md by each FMU's tests.
+//! The variable table as Markdown, for an FMU's documentation: generated from the same
+//! [`ModelInfo`] as the XML, so a test can check a checked-in copy against it.
 
 use std::fmt::Write;
 

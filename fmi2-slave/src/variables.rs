@@ -25,7 +25,7 @@ pub enum Start {
 /// One scalar variable of the table.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Variable {
-    /// Name, the interface users see (docs/interface.md §5).
+    /// Name, the interface users see.
     pub name: &'static str,
     /// Value reference; equals the position in the table.
     pub vr: u32,

@@ -162,7 +162,8 @@ pub fn model_description(info: &ModelInfo) -> String {
     }
     x.push_str("  </ModelVariables>\n");
     x.push_str("  <ModelStructure>\n");
-    // No output depends on an input at the same communication point (docs/interface.md §4).
+    // No output depends on an input at the same communication point: the layer's models
+    // read their inputs in fmi2DoStep only (outputs change at step ends, never on a set).
     x.push_str("    <Outputs>\n");
     for (i, _) in info.outputs() {
         writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();

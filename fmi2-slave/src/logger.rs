@@ -187,6 +187,7 @@ impl Logger {
     }
 
     /// Log an event, formatting the message only when `logEvents` is on.
+    #[inline]
     pub fn event(&self, message: impl FnOnce() -> String) {
         if self.enabled(Category::Events) {
             self.log(Category::Events, &message());
@@ -194,6 +195,7 @@ impl Logger {
     }
 
     /// Log a verbose call trace, formatting only when `logAll` is on.
+    #[inline]
     pub fn trace(&self, message: impl FnOnce() -> String) {
         if self.enabled(Category::All) {
             self.log(Category::All, &message());

@@ -157,22 +157,30 @@ impl Variable {
 
     /// Check a numeric value against the declared range; `Err` names the variable and
     /// the range.
+    #[inline]
     pub fn check_range(&self, value: f64) -> Result<(), String> {
         let lo = self.min.unwrap_or(f64::NEG_INFINITY);
         let hi = self.max.unwrap_or(f64::INFINITY);
+        // NaN fails both comparisons, so it takes the error path too.
+        if value >= lo && value <= hi {
+            return Ok(());
+        }
+        Err(self.range_error(value, lo, hi))
+    }
+
+    /// The message for a `value` outside [`lo`, `hi`] or NaN (off the per-call path).
+    #[cold]
+    fn range_error(&self, value: f64, lo: f64, hi: f64) -> String {
         if value.is_nan() {
-            return Err(format!("{} must be a number, got NaN", self.name));
+            return format!("{} must be a number, got NaN", self.name);
         }
-        if value < lo || value > hi {
-            return Err(format!(
-                "{} = {} is out of its allowed range [{}, {}]",
-                self.name,
-                value,
-                fmt_bound(lo),
-                fmt_bound(hi)
-            ));
-        }
-        Ok(())
+        format!(
+            "{} = {} is out of its allowed range [{}, {}]",
+            self.name,
+            value,
+            fmt_bound(lo),
+            fmt_bound(hi)
+        )
     }
 }
 

@@ -14,7 +14,7 @@ use prc::constraints::QpStatus;
 use prc::controller::{Controller, ControllerConfig, ControllerState, DesignError, Reference};
 use prc::model::TfModel;
 use prc::params::{PARAMS, ParamSet, Value, id};
-use prc::trajectory::pick_and_place;
+use prc::trajectory::{PickAndPlaceTable, pick_and_place};
 use serde::{Deserialize, Serialize};
 
 /// Value references (stable; new variables are appended).
@@ -268,6 +268,8 @@ struct Running {
     r: [f64; 2],
     /// Np·2 buffer of future references for output limits with the built-in trajectory.
     preview: Vec<f64>,
+    /// One period of the built-in trajectory (read every sample), `None` for external.
+    table: Option<PickAndPlaceTable>,
     output_limits: bool,
     /// The previous move was a fallback (log once per run of fallbacks).
     in_fallback: bool,
@@ -353,6 +355,8 @@ impl PrcController {
             source,
             r: key.r0,
             preview: vec![0.0; key.config.np * 2],
+            table: (source == ReferenceSource::Builtin)
+                .then(|| PickAndPlaceTable::new(key.config.ts, key.config.period)),
             output_limits,
             in_fallback: false,
         };
@@ -369,19 +373,16 @@ impl PrcController {
 
 impl Running {
     fn reference(&self, k: u64) -> [f64; 2] {
-        let c = &self.key.config;
-        pick_and_place(k, c.ts, c.period)
+        match &self.table {
+            Some(t) => t.at(k),
+            None => pick_and_place(k, self.key.config.ts, self.key.config.period),
+        }
     }
 
     /// r(k+1), …, r(k+Np) into the preview buffer.
     fn fill_preview(&mut self, k: u64) {
-        let (ts, period, np) = (
-            self.key.config.ts,
-            self.key.config.period,
-            self.key.config.np,
-        );
-        for i in 0..np {
-            let r = pick_and_place(k + 1 + i as u64, ts, period);
+        for i in 0..self.key.config.np {
+            let r = self.reference(k + 1 + i as u64);
             self.preview[2 * i] = r[0];
             self.preview[2 * i + 1] = r[1];
         }

@@ -26,9 +26,51 @@ pub const R2_OFFSET_DEG: f64 = 65.0;
 /// (a factor of exactly 1.0 for the default). The caller validates ts > 0 and
 /// period ≥ ts; degenerate values are clamped to N = 1 instead of panicking.
 pub fn pick_and_place(k: u64, ts: f64, period: f64) -> [f64; 2] {
-    let n = ((period / ts).round() as u64).max(1);
+    let n = samples_per_period(ts, period);
     let t = (k % n) as f64 * ts;
     pick_and_place_at(t * (TIMETABLE_PERIOD / period))
+}
+
+/// N = round(period/ts), at least 1: the reference repeats every N samples.
+fn samples_per_period(ts: f64, period: f64) -> u64 {
+    ((period / ts).round() as u64).max(1)
+}
+
+/// [`pick_and_place`] tabulated over one period, so a controller stepping every sample
+/// reads r(k) instead of evaluating three `atan2` (the reference depends on k only
+/// through k mod N, so the table holds the same bits). Periods longer than
+/// [`PickAndPlaceTable::MAX_ROWS`] samples are evaluated directly.
+#[derive(Clone, Debug)]
+pub struct PickAndPlaceTable {
+    ts: f64,
+    period: f64,
+    /// r(0), …, r(N−1); empty when N exceeds `MAX_ROWS`.
+    rows: Box<[[f64; 2]]>,
+}
+
+impl PickAndPlaceTable {
+    /// Longest period tabulated, in samples (1 MiB of table).
+    pub const MAX_ROWS: u64 = 1 << 16;
+
+    /// The table for sample time `ts` and period `period` (as for [`pick_and_place`]).
+    pub fn new(ts: f64, period: f64) -> PickAndPlaceTable {
+        let n = samples_per_period(ts, period);
+        let rows = if n <= Self::MAX_ROWS {
+            (0..n).map(|k| pick_and_place(k, ts, period)).collect()
+        } else {
+            Box::default()
+        };
+        PickAndPlaceTable { ts, period, rows }
+    }
+
+    /// r(k), bit for bit [`pick_and_place`]`(k, ts, period)`.
+    #[inline]
+    pub fn at(&self, k: u64) -> [f64; 2] {
+        match self.rows.len() as u64 {
+            0 => pick_and_place(k, self.ts, self.period),
+            n => self.rows[(k % n) as usize],
+        }
+    }
 }
 
 /// Reference (r1, r2) [deg] at time `t` ∈ [0, 20) s of the 20 s timetable.
@@ -89,6 +131,32 @@ mod tests {
                 let r = pick_and_place(kk, 0.05, 20.0);
                 assert!((r[0] - r1).abs() <= 1e-12, "k={kk}: r1 {} vs {r1}", r[0]);
                 assert!((r[1] - r2).abs() <= 1e-12, "k={kk}: r2 {} vs {r2}", r[1]);
+            }
+        }
+    }
+
+    /// The table against the direct evaluation, bit for bit, over several periods, for
+    /// the default timing, an uneven period and one too long to tabulate.
+    #[test]
+    fn table_equals_direct_evaluation() {
+        for (ts, period, ks) in [
+            (0.05, 20.0, 0..2_000u64),
+            (0.01, 7.3, 0..3_000),
+            (0.002, 200.0, 0..1_000),
+        ] {
+            let table = PickAndPlaceTable::new(ts, period);
+            let tabulated = ((period / ts).round() as u64) <= PickAndPlaceTable::MAX_ROWS;
+            assert_eq!(
+                table.rows.is_empty(),
+                !tabulated,
+                "ts={ts}, period={period}"
+            );
+            for k in ks.chain([u64::MAX - 1, 1 << 40]) {
+                let (a, b) = (table.at(k), pick_and_place(k, ts, period));
+                assert!(
+                    a[0].to_bits() == b[0].to_bits() && a[1].to_bits() == b[1].to_bits(),
+                    "ts={ts}, period={period}, k={k}: {a:?} vs {b:?}"
+                );
             }
         }
     }

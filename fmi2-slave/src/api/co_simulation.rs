@@ -1,9 +1,8 @@
 //! The co-simulation functions of FMI 2.0 (§4.2): the step and the status queries.
 
-use super::{fail, non_finite_output, with_instance};
+use super::{fail, with_instance};
 use crate::ffi::*;
 use crate::fsm::{Mask, State};
-use crate::variables::{Causality, VarType};
 use crate::{Context, Model, StepError};
 
 /// Relative tolerance between `currentCommunicationPoint` and the FMU's own time.
@@ -52,17 +51,8 @@ pub unsafe fn do_step<M: Model>(
                     ),
                 );
             }
-            let info = M::info();
-            for v in info.variables {
-                if v.causality == Causality::Input
-                    && v.ty == VarType::Real
-                    && !inst.values.r(v.vr).is_finite()
-                {
-                    return fail(
-                        &inst.logger,
-                        format!("{f}: input '{}' is {}", v.name, inst.values.r(v.vr)),
-                    );
-                }
+            if let Some((v, x)) = inst.non_finite_input() {
+                return fail(&inst.logger, format!("{f}: input '{}' is {x}", v.name));
             }
             let ctx = Context {
                 logger: &inst.logger,
@@ -70,7 +60,7 @@ pub unsafe fn do_step<M: Model>(
                 stop_time: inst.stop_time,
             };
             match inst.model.do_step(&mut inst.values, &ctx, t, h) {
-                Ok(()) => match non_finite_output::<M>(&inst.values) {
+                Ok(()) => match inst.non_finite_output() {
                     // Never a silent garbage output (e.g. an overflow from huge inputs):
                     // the model state is already advanced, so the step failed.
                     Some((v, x)) => {

@@ -6,8 +6,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr;
 
 use super::{
-    INSTANCE_MAGIC, Instance, check_arrays, fail, lookup, non_finite_output, opt_str, resolve,
-    type_tag, with_instance,
+    INSTANCE_MAGIC, Instance, RealIo, check_arrays, fail, lookup, opt_str, resolve, type_tag,
+    with_instance,
 };
 use crate::ffi::*;
 use crate::fsm::{Mask, State};
@@ -121,6 +121,7 @@ pub unsafe fn instantiate<M: Model>(
             resources,
             guid: own_guid,
             returned_strings: Vec::new(),
+            real_io: RealIo::of(info),
         });
         Box::into_raw(inst).cast()
     }));
@@ -283,7 +284,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
                 inst.state = State::Error;
                 return fail(&inst.logger, format!("{f}: {e}"));
             }
-            if let Some((v, x)) = non_finite_output::<M>(&inst.values) {
+            if let Some((v, x)) = inst.non_finite_output() {
                 inst.state = State::Error;
                 return fail(
                     &inst.logger,
@@ -444,6 +445,7 @@ pub unsafe fn get_string<M: Model>(
 }
 
 /// Check that `var` may be set now; `Err` is the message.
+#[inline]
 fn check_settable(var: &Variable, state: State, fname: &str) -> Result<(), String> {
     let ok = match state {
         State::Instantiated | State::InitializationMode => var.settable_before_init(),
@@ -453,7 +455,13 @@ fn check_settable(var: &Variable, state: State, fname: &str) -> Result<(), Strin
     if ok {
         return Ok(());
     }
-    Err(match var.causality {
+    Err(not_settable(var, state, fname))
+}
+
+/// Why `var` cannot be set in `state` (off the per-call path).
+#[cold]
+fn not_settable(var: &Variable, state: State, fname: &str) -> String {
+    match var.causality {
         Causality::Output => format!(
             "{fname}: '{}' is an output; outputs cannot be set",
             var.name
@@ -471,7 +479,7 @@ fn check_settable(var: &Variable, state: State, fname: &str) -> Result<(), Strin
         Causality::Input | Causality::Independent => {
             format!("{fname}: '{}' cannot be set in state {state}", var.name)
         }
-    })
+    }
 }
 
 /// The setters are atomic: every value is checked first, and nothing is stored if one is
@@ -526,6 +534,7 @@ macro_rules! setter {
     };
 }
 
+#[inline]
 fn check_real(var: &Variable, x: f64) -> Result<(), String> {
     if var.causality == Causality::Input && !x.is_finite() {
         return Err(format!("input '{}' must be finite, got {x}", var.name));

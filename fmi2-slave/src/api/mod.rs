@@ -15,9 +15,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use crate::ffi::*;
 use crate::fsm::{Mask, State};
 use crate::logger::Logger;
-use crate::state_io::fnv1a64;
 use crate::values::Values;
-use crate::variables::{Causality, VarType, Variable};
+use crate::variables::{Causality, ModelInfo, VarType, Variable};
 use crate::{Context, InstantiateContext, Model, Resources};
 
 pub mod co_simulation;
@@ -32,9 +31,12 @@ pub use unsupported::*;
 const INSTANCE_MAGIC: u64 = 0x5052_4346_4d55_3249; // "PRCFMU2I"
 const SNAPSHOT_MAGIC: u64 = 0x5052_4346_4d55_3253; // "PRCFMU2S"
 
-/// Tag of a model type, so a pointer from another prc-fmu library is recognised.
+/// Tag of a model type, so a pointer from another prc-fmu library is recognised: the
+/// magic mixed with the address of the model's static table ([`Model::info`]), which
+/// differs between libraries (and between two loaded copies of one, whose instances must
+/// not be mixed either). One xor, because [`resolve`] checks it on every call.
 fn type_tag<M: Model>(magic: u64) -> u64 {
-    magic ^ fnv1a64(M::info().model_identifier.as_bytes())
+    magic ^ (std::ptr::from_ref(M::info()) as usize as u64)
 }
 
 /// One FMU instance.
@@ -59,6 +61,32 @@ pub struct Instance<M: Model> {
     guid: String,
     /// Strings handed out by the last `fmi2GetString`; valid until the next call.
     returned_strings: Vec<CString>,
+    /// The Real inputs and outputs that every step checks.
+    real_io: RealIo,
+}
+
+/// The value references of the Real inputs and of the Real outputs, in table order:
+/// `fmi2DoStep` checks all of them, so they are listed once per instance rather than
+/// found by scanning the whole variable table (dozens of parameters) on every step.
+struct RealIo {
+    inputs: Box<[u32]>,
+    outputs: Box<[u32]>,
+}
+
+impl RealIo {
+    fn of(info: &ModelInfo) -> RealIo {
+        let with = |c: Causality| {
+            info.variables
+                .iter()
+                .filter(|v| v.causality == c && v.ty == VarType::Real)
+                .map(|v| v.vr)
+                .collect()
+        };
+        RealIo {
+            inputs: with(Causality::Input),
+            outputs: with(Causality::Output),
+        }
+    }
 }
 
 impl<M: Model> Instance<M> {
@@ -79,30 +107,51 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// The first Real output that is NaN or infinite, if any.
+    #[inline]
+    fn non_finite_output(&self) -> Option<(&'static Variable, f64)> {
+        first_non_finite::<M>(&self.values, &self.real_io.outputs)
+    }
+
+    /// The first Real input that is NaN or infinite, if any.
+    #[inline]
+    fn non_finite_input(&self) -> Option<(&'static Variable, f64)> {
+        first_non_finite::<M>(&self.values, &self.real_io.inputs)
+    }
+
     /// Bring calculated values up to date before they are read in initialization mode.
+    #[inline]
     fn ensure_initialized(&mut self, fname: &str) -> fmi2Status {
         if self.state == State::InitializationMode && self.dirty {
-            let ctx = Context {
-                logger: &self.logger,
-                start_time: self.start_time,
-                stop_time: self.stop_time,
-            };
-            if let Err(e) = self.model.initialize(&mut self.values, &ctx) {
-                self.logger
-                    .error(&format!("{fname}: initialization failed: {e}"));
-                return fmi2Status::fmi2Error;
-            }
-            // The same check as at fmi2ExitInitializationMode; the model stays stale
-            // (dirty), so nothing of this attempt is kept or serialized.
-            if let Some((v, x)) = non_finite_output::<M>(&self.values) {
-                self.logger.error(&format!(
-                    "{fname}: initialization failed: the initial output '{}' is {x} (parameters or inputs out of a usable range)",
-                    v.name
-                ));
-                return fmi2Status::fmi2Error;
-            }
-            self.dirty = false;
+            self.initialize_for_read(fname)
+        } else {
+            fmi2Status::fmi2OK
         }
+    }
+
+    /// [`Self::ensure_initialized`] when the model is stale: the initialization itself.
+    #[cold]
+    fn initialize_for_read(&mut self, fname: &str) -> fmi2Status {
+        let ctx = Context {
+            logger: &self.logger,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+        };
+        if let Err(e) = self.model.initialize(&mut self.values, &ctx) {
+            self.logger
+                .error(&format!("{fname}: initialization failed: {e}"));
+            return fmi2Status::fmi2Error;
+        }
+        // The same check as at fmi2ExitInitializationMode; the model stays stale
+        // (dirty), so nothing of this attempt is kept or serialized.
+        if let Some((v, x)) = self.non_finite_output() {
+            self.logger.error(&format!(
+                "{fname}: initialization failed: the initial output '{}' is {x} (parameters or inputs out of a usable range)",
+                v.name
+            ));
+            return fmi2Status::fmi2Error;
+        }
+        self.dirty = false;
         fmi2Status::fmi2OK
     }
 }
@@ -148,17 +197,7 @@ unsafe fn with_instance<M: Model>(
         return fmi2Status::fmi2Error;
     };
     if !mask.contains(inst.state) {
-        let allowed: Vec<&str> = mask.states().map(State::name).collect();
-        inst.logger.error(&format!(
-            "{fname}: illegal call sequence: the FMU is in state {}, {fname} is allowed only in {}",
-            inst.state,
-            if allowed.is_empty() {
-                "no state of this FMU".to_string()
-            } else {
-                allowed.join(", ")
-            }
-        ));
-        return fmi2Status::fmi2Error;
+        return illegal_call(&inst.logger, fname, mask, inst.state);
     }
     match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
         Ok(status) => status,
@@ -176,14 +215,26 @@ unsafe fn with_instance<M: Model>(
     }
 }
 
-/// The first Real output that is NaN or infinite, if any.
-fn non_finite_output<M: Model>(values: &Values) -> Option<(&'static Variable, f64)> {
-    M::info()
-        .variables
-        .iter()
-        .filter(|v| v.causality == Causality::Output && v.ty == VarType::Real)
-        .map(|v| (v, values.r(v.vr)))
-        .find(|(_, x)| !x.is_finite())
+/// Refuse a call that `mask` does not allow in `state` (the message names both).
+#[cold]
+fn illegal_call(logger: &Logger, fname: &str, mask: Mask, state: State) -> fmi2Status {
+    let allowed: Vec<&str> = mask.states().map(State::name).collect();
+    logger.error(&format!(
+        "{fname}: illegal call sequence: the FMU is in state {state}, {fname} is allowed only in {}",
+        if allowed.is_empty() {
+            "no state of this FMU".to_string()
+        } else {
+            allowed.join(", ")
+        }
+    ));
+    fmi2Status::fmi2Error
+}
+
+/// The first of the Real variables `vrs` that is NaN or infinite, if any.
+#[inline]
+fn first_non_finite<M: Model>(values: &Values, vrs: &[u32]) -> Option<(&'static Variable, f64)> {
+    let &vr = vrs.iter().find(|&&vr| !values.r(vr).is_finite())?;
+    Some((&M::info().variables[vr as usize], values.r(vr)))
 }
 
 fn fail(logger: &Logger, message: String) -> fmi2Status {
@@ -192,6 +243,7 @@ fn fail(logger: &Logger, message: String) -> fmi2Status {
 }
 
 /// `nvr > 0` arrays must not be NULL.
+#[inline]
 fn check_arrays<T, U>(
     logger: &Logger,
     fname: &str,
@@ -199,15 +251,18 @@ fn check_arrays<T, U>(
     nvr: usize,
     value: *const U,
 ) -> bool {
-    if nvr > 0 && vr.is_null() {
-        logger.error(&format!("{fname}: vr is NULL but nvr = {nvr}"));
-        return false;
-    }
-    if nvr > 0 && value.is_null() {
-        logger.error(&format!("{fname}: value is NULL but nvr = {nvr}"));
+    if nvr > 0 && (vr.is_null() || value.is_null()) {
+        null_array(logger, fname, vr.is_null(), nvr);
         return false;
     }
     true
+}
+
+/// Log the NULL array of a refused call (`vr` itself, or else `value`).
+#[cold]
+fn null_array(logger: &Logger, fname: &str, vr_is_null: bool, nvr: usize) {
+    let which = if vr_is_null { "vr" } else { "value" };
+    logger.error(&format!("{fname}: {which} is NULL but nvr = {nvr}"));
 }
 
 /// # Safety
@@ -218,7 +273,22 @@ unsafe fn opt_str<'a>(p: *const c_char) -> Option<&'a CStr> {
 }
 
 /// Look up `vr` as a variable of type `ty`.
+#[inline]
 fn lookup<M: Model>(
+    logger: &Logger,
+    fname: &str,
+    vr: u32,
+    ty: VarType,
+) -> Option<&'static Variable> {
+    match M::info().variable(vr) {
+        Some(v) if v.ty == ty => Some(v),
+        _ => bad_reference::<M>(logger, fname, vr, ty),
+    }
+}
+
+/// Log why `vr` is not a variable of type `ty`.
+#[cold]
+fn bad_reference<M: Model>(
     logger: &Logger,
     fname: &str,
     vr: u32,

@@ -237,9 +237,16 @@ pub enum Compression {
     Small,
 }
 
+/// zlib level of [`Compression::Fast`]: on the run plot (1400×950, flat colours and
+/// anti-aliased text) unfiltered rows at level 2 take 3–4 ms and 150 kB, against 20+ ms
+/// and 127 kB for adaptive filters at level 6, and 730 kB for the png crate's own fast
+/// mode (fdeflate).
+const FAST_LEVEL: u32 = 2;
+
 /// Write an RGB buffer as a PNG, creating the directory (shared by every chart of the
-/// workspace). Plots are a few flat colours: adaptive filtering makes them small even
-/// with fast deflate.
+/// workspace). [`Compression::Small`] uses the png crate's adaptive filters and best
+/// deflate; [`Compression::Fast`] writes unfiltered rows through fast zlib (see
+/// [`FAST_LEVEL`]). Both are lossless: the pixels are the same.
 pub fn save_png(
     path: &Path,
     buf: &[u8],
@@ -257,19 +264,42 @@ pub fn save_png(
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
-    enc.set_compression(match compression {
-        Compression::Fast => png::Compression::Default,
-        Compression::Small => png::Compression::Best,
-    });
-    enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
-    let mut w = enc
-        .write_header()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_image_data(buf)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    w.finish()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    let written = match compression {
+        Compression::Small => {
+            enc.set_compression(png::Compression::Best);
+            enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+            enc.write_header().and_then(|mut w| {
+                w.write_image_data(buf)?;
+                w.finish()
+            })
+        }
+        Compression::Fast => {
+            // The image data is written as one IDAT chunk of our own.
+            enc.validate_sequence(false);
+            let idat = zlib_unfiltered_rows(buf, width as usize * 3)
+                .with_context(|| format!("cannot compress {}", path.display()))?;
+            enc.write_header().and_then(|mut w| {
+                w.write_chunk(png::chunk::IDAT, &idat)?;
+                w.finish()
+            })
+        }
+    };
+    written.with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The zlib stream of PNG image data with filter type 0 (None) on every row of
+/// `row_bytes` bytes.
+fn zlib_unfiltered_rows(buf: &[u8], row_bytes: usize) -> std::io::Result<Vec<u8>> {
+    use std::io::Write;
+    let mut z = flate2::write::ZlibEncoder::new(
+        Vec::with_capacity(buf.len() / 16),
+        flate2::Compression::new(FAST_LEVEL),
+    );
+    for row in buf.chunks(row_bytes.max(1)) {
+        z.write_all(&[0])?;
+        z.write_all(row)?;
+    }
+    z.finish()
 }
 
 fn short(name: &str) -> &str {
@@ -278,4 +308,49 @@ fn short(name: &str) -> &str {
 
 fn trim(t: f64) -> String {
     format!("{}", (t * 1e6).round() / 1e6)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An RGB test picture like a plot: white, flat bands, lines and a gradient.
+    fn picture(width: u32, height: u32) -> Vec<u8> {
+        let mut buf = vec![255u8; (width * height * 3) as usize];
+        for y in 0..height {
+            for x in 0..width {
+                let i = ((y * width + x) * 3) as usize;
+                let px: [u8; 3] = if y % 37 == 0 || x == (y * 3) % width {
+                    [0, 0, 0]
+                } else if (100..140).contains(&y) {
+                    [200, 30, 40]
+                } else if x < 64 {
+                    [(x * 4) as u8, (y % 256) as u8, 128]
+                } else {
+                    continue;
+                };
+                buf[i..i + 3].copy_from_slice(&px);
+            }
+        }
+        buf
+    }
+
+    /// Both compressions decode (with the png crate's decoder) to the very pixels drawn.
+    #[test]
+    fn png_round_trips_the_pixels() {
+        let (width, height) = (301, 203);
+        let buf = picture(width, height);
+        let dir = tempfile::tempdir().unwrap();
+        for compression in [Compression::Fast, Compression::Small] {
+            let path = dir.path().join(format!("{compression:?}.png"));
+            save_png(&path, &buf, width, height, compression).unwrap();
+            let decoder = png::Decoder::new(std::fs::File::open(&path).unwrap());
+            let mut reader = decoder.read_info().unwrap();
+            let mut out = vec![0; reader.output_buffer_size()];
+            let info = reader.next_frame(&mut out).unwrap();
+            assert_eq!((info.width, info.height), (width, height));
+            assert_eq!(info.color_type, png::ColorType::Rgb);
+            assert_eq!(&out[..info.buffer_size()], &buf[..], "{compression:?}");
+        }
+    }
 }

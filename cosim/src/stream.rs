@@ -198,13 +198,13 @@ fn writer(
     rx: Receiver<Chunk>,
     back: SyncSender<Chunk>,
 ) -> std::io::Result<()> {
-    let mut f = ryu::Buffer::new();
+    let mut f = crate::output::RealText::new();
     let mut i = itoa::Buffer::new();
     let mut line = Vec::with_capacity(1 << 16);
     for mut c in rx {
         let (mut n, mut s) = (0, 0);
         for r in 0..c.rows {
-            line.extend_from_slice(f.format(c.time[r]).as_bytes());
+            f.push(&mut line, c.time[r]);
             for k in &kinds {
                 line.push(b',');
                 match k {
@@ -213,7 +213,7 @@ fn writer(
                         s += 1;
                     }
                     Kind::Real => {
-                        line.extend_from_slice(f.format(c.nums[n]).as_bytes());
+                        f.push(&mut line, c.nums[n]);
                         n += 1;
                     }
                     Kind::Integer => {

@@ -139,7 +139,10 @@ fn collect(dir: &Path, base: &Path, out: &mut Vec<(String, PathBuf)>) -> Result<
     Ok(())
 }
 
-/// Zip the contents of `dir` into `archive`, entries sorted, timestamps fixed.
+/// Zip the contents of `dir` into `archive`, entries sorted, timestamps fixed. The
+/// shared libraries under `binaries/` are stored, not deflated: a master unpacks them at
+/// every load, and inflating the two FMUs' 3 MB of code took about half of `cosim run`'s
+/// load phase (archives 1.3 MB → 3.2 MB); everything else is deflated.
 pub fn zip_dir(dir: &Path, archive: &Path) -> Result<()> {
     let mut files = Vec::new();
     collect(dir, dir, &mut files)?;
@@ -152,8 +155,10 @@ pub fn zip_dir(dir: &Path, archive: &Path) -> Result<()> {
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default())
         .unix_permissions(0o644);
+    let stored = options.compression_method(zip::CompressionMethod::Stored);
     for (name, path) in &files {
-        zip.start_file(name.as_str(), options)?;
+        let binary = name.starts_with("binaries/");
+        zip.start_file(name.as_str(), if binary { stored } else { options })?;
         zip.write_all(&fs::read(path)?)?;
     }
     zip.finish()?;

@@ -13,6 +13,46 @@ use crate::system::System;
 /// The FMUs opened in this process, one per file (drop them after the instances).
 pub type Opened = Vec<(PathBuf, Fmu)>;
 
+/// Unloads FMUs and removes their unpacked files on a thread of its own, so the caller
+/// writes the plot and the report meanwhile: deleting the few megabytes of freshly
+/// extracted libraries takes 5–10 ms of the kernel's time. Dropping it waits until that
+/// is done, so nothing is left behind.
+pub struct Unload(Option<std::thread::JoinHandle<()>>);
+
+impl Unload {
+    /// Start unloading `fmus` (their instances must be freed already). Where no thread
+    /// can be started they are unloaded here and now.
+    pub fn start(fmus: Opened) -> Unload {
+        if fmus.is_empty() {
+            return Unload(None);
+        }
+        // On failure `spawn` drops the closure, and with it the FMUs, right here.
+        let thread = std::thread::Builder::new()
+            .name("fmu-unload".into())
+            .spawn(move || drop(fmus));
+        Unload(thread.ok())
+    }
+}
+
+impl Drop for Unload {
+    fn drop(&mut self) {
+        if let Some(t) = self.0.take() {
+            // A panic while unloading has nothing left to report to.
+            let _ = t.join();
+        }
+    }
+}
+
+impl std::fmt::Debug for Unload {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "Unload(running)"
+        } else {
+            "Unload(done)"
+        })
+    }
+}
+
 /// Open the FMUs (one unpacked archive, parsed description and loaded binary per file;
 /// none for isolated components, whose worker opens its own) and instantiate every
 /// component, in order, each with a logger from `logger`.

@@ -72,6 +72,8 @@ pub struct Outcome {
     pub period: Option<f64>,
     /// Phase timings.
     pub timings: Timings,
+    /// The FMUs being unloaded; dropping the outcome waits for it.
+    pub unload: crate::component::Unload,
 }
 
 struct Comp {
@@ -236,7 +238,7 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     recording.truncate(rows);
     // Instances are freed before their FMUs unload and remove the unpacked files.
     drop(m.comps);
-    drop(fmus);
+    let unload = crate::component::Unload::start(fmus);
     if let Some(Err(e)) = streamed {
         failure.get_or_insert(e);
     }
@@ -250,6 +252,7 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
             init: init_time,
             run: run_time,
         },
+        unload,
     })
 }
 

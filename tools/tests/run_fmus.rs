@@ -208,3 +208,39 @@ fn the_error_table_and_the_plot() {
     cosim::plot::write_png(&sys, rec, Some(20.0), false, &png).unwrap();
     assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
 }
+
+/// The unpacked FMUs are removed on a thread of their own while the plot is written
+/// (`cosim::component::Unload`), and still before the process ends: a run given its own
+/// TMPDIR leaves it empty.
+#[test]
+fn a_run_leaves_no_unpacked_fmu_behind() {
+    let d = with_signal("time,u1,u2\n0,0.1,0\n10,-0.2,0.3\n");
+    let toml = format!(
+        "stop = 20.0\nstep = 0.05\nconnections = [\"drive.u1 -> ArmPlant.u1\", \"drive.u2 -> ArmPlant.u2\"]\n\
+         record = [\"ArmPlant.y1\", \"ArmPlant.y2\"]\n\
+         [[components]]\nname = \"ArmPlant\"\nfmu = \"{}\"\n\
+         [[signals]]\nname = \"drive\"\nfile = \"{}\"\n",
+        fmu_dir().join("ArmPlant.fmu").display(),
+        d.path().join("drive.csv").display()
+    );
+    let system = d.path().join("plant.toml");
+    std::fs::write(&system, toml).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_prc-fmu"))
+        .arg("run")
+        .arg(&system)
+        .arg("--out")
+        .arg(d.path().join("out"))
+        .env("TMPDIR", tmp.path())
+        .env_remove("RUST_LOG")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(d.path().join("out.png").is_file(), "the plot was written");
+    let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

@@ -111,6 +111,41 @@ fn kind_name(kind: fmi2StatusKind) -> String {
     }
 }
 
+/// The one status kind a query defines, with how its value is read from the instance.
+type KnownStatus<M, T> = Option<(fmi2StatusKind, fn(&super::Instance<M>) -> T)>;
+
+/// The shared body of the five status queries: the guard and the NULL check, then the
+/// one kind the query defines (`known`: the kind and how its value is read from the
+/// instance) or the refusal, `{kind} {why}`.
+///
+/// # Safety
+/// `c` as for every function; `value` NULL or writable.
+unsafe fn status_query<M: Model, T>(
+    c: fmi2Component,
+    f: &str,
+    kind: fmi2StatusKind,
+    value: *mut T,
+    known: KnownStatus<M, T>,
+    why: &str,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
+            if value.is_null() {
+                return fail(&inst.logger, format!("{f}: value is NULL"));
+            }
+            match known {
+                Some((k, read)) if k == kind => {
+                    // SAFETY: non-null (checked), writable by the caller's contract.
+                    *value = read(inst);
+                    fmi2Status::fmi2OK
+                }
+                _ => fail(&inst.logger, format!("{f}: {} {why}", kind_name(kind))),
+            }
+        })
+    }
+}
+
 /// `fmi2GetStatus`: only `fmi2DoStepStatus` exists and it is defined only while a step is
 /// pending, which never happens here.
 ///
@@ -121,22 +156,9 @@ pub unsafe fn get_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    let f = "fmi2GetStatus";
+    let why = "is not available: fmi2DoStep runs synchronously and never returns fmi2Pending";
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
-            if value.is_null() {
-                return fail(&inst.logger, format!("{f}: value is NULL"));
-            }
-            fail(
-                &inst.logger,
-                format!(
-                    "{f}: {} is not available: fmi2DoStep runs synchronously and never returns fmi2Pending",
-                    kind_name(kind)
-                ),
-            )
-        })
-    }
+    unsafe { status_query::<M, _>(c, "fmi2GetStatus", kind, value, None, why) }
 }
 
 /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is the FMU time.
@@ -148,26 +170,10 @@ pub unsafe fn get_real_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    let f = "fmi2GetRealStatus";
+    let time: KnownStatus<M, f64> = Some((FMI2_LAST_SUCCESSFUL_TIME, |inst| inst.time));
+    let why = "is not a Real status (only fmi2LastSuccessfulTime)";
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
-            if value.is_null() {
-                return fail(&inst.logger, format!("{f}: value is NULL"));
-            }
-            if kind != FMI2_LAST_SUCCESSFUL_TIME {
-                return fail(
-                    &inst.logger,
-                    format!(
-                        "{f}: {} is not a Real status (only fmi2LastSuccessfulTime)",
-                        kind_name(kind)
-                    ),
-                );
-            }
-            *value = inst.time;
-            fmi2Status::fmi2OK
-        })
-    }
+    unsafe { status_query(c, "fmi2GetRealStatus", kind, value, time, why) }
 }
 
 /// `fmi2GetIntegerStatus`: FMI 2.0 defines no Integer status.
@@ -179,20 +185,9 @@ pub unsafe fn get_integer_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    let f = "fmi2GetIntegerStatus";
+    let why = "is not an Integer status (FMI 2.0 defines none)";
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
-            let _ = value;
-            fail(
-                &inst.logger,
-                format!(
-                    "{f}: {} is not an Integer status (FMI 2.0 defines none)",
-                    kind_name(kind)
-                ),
-            )
-        })
-    }
+    unsafe { status_query::<M, _>(c, "fmi2GetIntegerStatus", kind, value, None, why) }
 }
 
 /// `fmi2GetBooleanStatus`: `fmi2Terminated` is always false (the FMU never asks to stop).
@@ -204,26 +199,10 @@ pub unsafe fn get_boolean_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    let f = "fmi2GetBooleanStatus";
+    let never: KnownStatus<M, fmi2Boolean> = Some((FMI2_TERMINATED, |_| FMI2_FALSE));
+    let why = "is not a Boolean status (only fmi2Terminated)";
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
-            if value.is_null() {
-                return fail(&inst.logger, format!("{f}: value is NULL"));
-            }
-            if kind != FMI2_TERMINATED {
-                return fail(
-                    &inst.logger,
-                    format!(
-                        "{f}: {} is not a Boolean status (only fmi2Terminated)",
-                        kind_name(kind)
-                    ),
-                );
-            }
-            *value = FMI2_FALSE;
-            fmi2Status::fmi2OK
-        })
-    }
+    unsafe { status_query(c, "fmi2GetBooleanStatus", kind, value, never, why) }
 }
 
 /// `fmi2GetStringStatus`: `fmi2PendingStatus` is defined only while a step is pending.
@@ -235,18 +214,7 @@ pub unsafe fn get_string_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    let f = "fmi2GetStringStatus";
+    let why = "is not available: no asynchronous steps";
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, f, Mask::GET_STATUS, |inst| {
-            let _ = value;
-            fail(
-                &inst.logger,
-                format!(
-                    "{f}: {} is not available: no asynchronous steps",
-                    kind_name(kind)
-                ),
-            )
-        })
-    }
+    unsafe { status_query::<M, _>(c, "fmi2GetStringStatus", kind, value, None, why) }
 }

@@ -301,7 +301,8 @@ fn the_error_table_and_the_plot() {
 /// TMPDIR leaves it empty.
 #[test]
 fn a_run_leaves_no_unpacked_fmu_behind() {
-    let d = with_signal("time,u1,u2\n0,0.1,0\n10,-0.2,0.3\n");
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("drive.csv"), STEP_AT_100_S).unwrap();
     let toml = format!(
         "stop = 20.0\nstep = 0.05\nconnections = [\"drive.u1 -> ArmPlant.u1\", \"drive.u2 -> ArmPlant.u2\"]\n\
          record = [\"ArmPlant.y1\", \"ArmPlant.y2\"]\n\

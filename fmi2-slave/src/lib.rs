@@ -97,7 +97,9 @@ pub trait Model: Clone + Send + Sized + 'static {
     /// rejected with a message naming both versions.
     const STATE_VERSION: u32;
 
-    /// The static description: identification and the variable table.
+    /// The static description: identification and the variable table. Return a reference
+    /// to one `static` (the same address on every call): the layer tells its instances
+    /// and FMU states from those of other libraries by that address.
     fn info() -> &'static ModelInfo;
 
     /// A new instance, called by `fmi2Instantiate` and `fmi2Reset`. Variables already

@@ -25,7 +25,7 @@ use prc::constraints::QpStatus;
 use prc::controller::{Controller, ControllerConfig, ControllerState, DesignError, Reference};
 use prc::model::TfModel;
 use prc::params::{PARAMS, ParamSet, Value, channel_limits};
-use prc::trajectory::pick_and_place;
+use prc::trajectory::{PickAndPlaceTable, pick_and_place};
 use serde::{Deserialize, Serialize};
 
 use table::{Words, table};
@@ -307,6 +307,8 @@ struct Running {
     r: Vec<f64>,
     /// Np·p buffer of future references for output limits with the built-in trajectory.
     preview: Vec<f64>,
+    /// One period of the built-in trajectory (read every sample), `None` for external.
+    table: Option<PickAndPlaceTable>,
     output_limits: bool,
     /// The previous move was a fallback (log once per run of fallbacks).
     in_fallback: bool,
@@ -386,6 +388,10 @@ impl PrcController {
             own: self.own.clone(),
             r: key.r0.clone(),
             preview: vec![0.0; key.config.np * p],
+            // The shipped trajectory read from a one-period table (bit-identical to the
+            // formula, without its three atan2 per sample).
+            table: (source == ReferenceSource::Builtin && matches!(self.own, Own::PickAndPlace))
+                .then(|| PickAndPlaceTable::new(key.config.ts, key.config.period)),
             output_limits,
             in_fallback: false,
             y: vec![0.0; p],
@@ -432,17 +438,24 @@ impl PrcController {
 
 impl Running {
     fn reference(&self, k: u64, r: &mut [f64]) {
-        let c = &self.key.config;
-        self.own.at(k, c.ts, c.period, r);
+        match &self.table {
+            Some(t) => r.copy_from_slice(&t.at(k)),
+            None => {
+                let c = &self.key.config;
+                self.own.at(k, c.ts, c.period, r);
+            }
+        }
     }
 
     /// r(k+1), …, r(k+Np) into the preview buffer.
     fn fill_preview(&mut self, k: u64) {
-        let c = &self.key.config;
         let p = self.r.len();
-        for (i, chunk) in self.preview.chunks_exact_mut(p).enumerate() {
-            self.own.at(k + 1 + i as u64, c.ts, c.period, chunk);
+        // Taken out and put back (no allocation) so `reference` can borrow `self`.
+        let mut preview = std::mem::take(&mut self.preview);
+        for (i, chunk) in preview.chunks_exact_mut(p).enumerate() {
+            self.reference(k + 1 + i as u64, chunk);
         }
+        self.preview = preview;
     }
 
     /// Writes `x` (v-sized: p for a wide plant, else m) mapped to the inputs, u = E x.

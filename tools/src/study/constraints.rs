@@ -392,6 +392,6 @@ impl Study {
             )?;
         }
         self.table("constraints", &t)?;
-        Ok(())
+        self.recovery()
     }
 }

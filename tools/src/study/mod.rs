@@ -20,6 +20,7 @@ mod laguerre;
 mod loops;
 mod markers;
 mod paper;
+mod recovery;
 mod robust;
 pub mod sim;
 mod table;
@@ -84,6 +85,7 @@ pub(crate) enum Sys {
     PaperNoise,
     Robust,
     Constrained,
+    Recovery,
 }
 
 impl Sys {
@@ -98,6 +100,10 @@ impl Sys {
             Sys::Constrained => (
                 "constrained.toml",
                 include_str!("../../../systems/constrained.toml"),
+            ),
+            Sys::Recovery => (
+                "recovery.toml",
+                include_str!("../../../systems/recovery.toml"),
             ),
         }
     }
@@ -341,14 +347,7 @@ pub fn run(root: &Path, part: Part, opts: Options) -> Result<()> {
             Part::Constraints,
             Part::Baselines,
         ],
-        p => std::slice::from_ref(match p {
-            Part::Paper => &Part::Paper,
-            Part::Robust => &Part::Robust,
-            Part::Harmonics => &Part::Harmonics,
-            Part::Constraints => &Part::Constraints,
-            Part::Baselines => &Part::Baselines,
-            _ => &Part::Laguerre,
-        }),
+        _ => std::slice::from_ref(&part),
     };
     for p in parts {
         let t = Instant::now();

@@ -1,4 +1,4 @@
-//! Recovery after saturation through the FMUs (`systems/recovery.toml`, 15 periods): a 3 s
+//! Recovery after saturation through the FMUs (`systems/recovery.toml`, 30 periods): a 3 s
 //! load disturbance on joint 2 in period 3 (`systems/signals/load_pulse.csv`, d2 = −40
 //! after the drive) makes the drive ask for about 135 while the arm's drive saturates at
 //! ±100 — a level the undisturbed loop never reaches (its |u2| peaks at 95.5) — so the
@@ -29,6 +29,14 @@ fn recovered_at(rms: &[Vec<f64>; 2], factor: f64) -> Option<usize> {
     Some(first + 1)
 }
 
+/// `true` if the last period's RMS of a joint is not finite or above the pulse period's.
+fn diverges(rms: &[Vec<f64>; 2]) -> bool {
+    rms.iter().any(|v| {
+        let last = v[v.len() - 1];
+        !last.is_finite() || last > v[PULSE - 1]
+    })
+}
+
 impl Study {
     /// The recovery table and figure (called by the constraints part).
     pub(crate) fn recovery(&mut self) -> Result<()> {
@@ -42,7 +50,8 @@ impl Study {
             "RMS e, period 2 (before) [deg] j1 / j2",
             "period 3 (pulse)",
             "period 4",
-            "period 15",
+            "period 10",
+            "period 30",
             "back within 2× of period 2 from period",
             "|u2| commanded, max",
         ]);
@@ -84,10 +93,12 @@ impl Study {
                     at(PULSE - 1),
                     at(PULSE),
                     at(PULSE + 1),
+                    at(10),
                     at(n),
                     match recovered_at(&rms, 2.0) {
                         Some(p) => p.to_string(),
-                        None => "never (winds up)".to_string(),
+                        None if diverges(&rms) => "never: diverges".to_string(),
+                        None => format!("not within {n}"),
                     },
                     num(umax),
                 ]);
@@ -138,6 +149,9 @@ mod tests {
         assert_eq!(recovered_at(&[nan, j2], 2.0), None);
         // Recovered right after the pulse.
         let quick = vec![before, before, 50.0, 1.0, 1.0];
-        assert_eq!(recovered_at(&[quick.clone(), quick], 2.0), Some(4));
+        assert_eq!(recovered_at(&[quick.clone(), quick.clone()], 2.0), Some(4));
+        assert!(!diverges(&[quick.clone(), quick.clone()]));
+        let grows = vec![before, before, 50.0, 80.0, 1e9];
+        assert!(diverges(&[quick, grows]));
     }
 }

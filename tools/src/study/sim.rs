@@ -8,7 +8,7 @@
 use anyhow::{Result, anyhow};
 use nalgebra::DMatrix;
 use prc::analysis::{Perturbation, loop_spectral_radius};
-use prc::controller::{Controller, ControllerConfig};
+use prc::controller::{Controller, ControllerConfig, Reference};
 use prc::discretize::DiscreteModel;
 use prc::model::TfModel;
 use prc::plant::{Plant, PlantParams};
@@ -153,31 +153,15 @@ pub fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
 }
 
-/// The design model of the arm (ccf16, Ts of `cfg`) as the FMU builds it: Am, Bm, Cm and
-/// the diagonal blocks of Am.
-fn design_model(cfg: &ControllerConfig) -> Result<(DiscreteModel, Vec<(usize, usize)>)> {
-    let dm = DiscreteModel::new(&ccf16(&TfModel::arm())?, cfg.ts)?;
-    let mut blocks = Vec::new();
-    let mut off = 0;
-    for b in &dm.blocks {
-        blocks.push((off, b.ad.nrows()));
-        off += b.ad.nrows();
-    }
-    Ok((dm, blocks))
-}
-
 /// Runs PrcController (`cfg`, built-in pick-and-place reference) against the ArmPlant
 /// simulator with `pert` for `periods` periods.
 pub fn simulate_prc(cfg: &ControllerConfig, pert: &Perturbed, periods: usize) -> Result<SimRun> {
-    let (dm, blocks) = design_model(cfg)?;
     let (ts, period) = (cfg.ts, cfg.period);
-    let mut ctrl = Controller::design_with_reference(
-        cfg.clone(),
-        &dm.am,
-        &dm.bm,
-        &dm.cm,
-        Some(&blocks),
-        &|k, r| r.copy_from_slice(&pick_and_place(k, ts, period)),
+    // The FMU's own design path (design_delay included).
+    let mut ctrl = Controller::design_for(
+        &TfModel::arm(),
+        cfg,
+        Reference::Known(&|k, r| r.copy_from_slice(&pick_and_place(k, ts, period))),
     )
     .map_err(|e| anyhow!("{e}"))?;
     let n = ctrl.period_samples();

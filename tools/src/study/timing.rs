@@ -10,6 +10,8 @@ use super::P;
 /// Mean time per `Controller::step` [µs] over 3 periods of the nominal loop, unconstrained
 /// and with rate limits |Δu| ≤ 2 (QP when binding); the best of 3 repetitions.
 pub(crate) fn step_times(cfg: &ControllerConfig) -> Result<(f64, f64)> {
+    // The plant simulated here is the design model itself (the step's cost does not
+    // depend on it); the controller comes from the FMU's design path.
     let ss = prc::realization::ccf16(&prc::model::TfModel::arm())?;
     let dm = prc::discretize::DiscreteModel::new(&ss, cfg.ts)?;
     let plant = prc::closed_loop::DiscretePlant::new(dm.am.clone(), dm.bm.clone(), dm.cm.clone());
@@ -35,7 +37,11 @@ pub(crate) fn step_times(cfg: &ControllerConfig) -> Result<(f64, f64)> {
             start_periodic: false,
             ..cfg.clone()
         };
-        let ctrl0 = prc::controller::Controller::design(c, &dm.am, &dm.bm, &dm.cm, &r0)?;
+        let ctrl0 = prc::controller::Controller::design_for(
+            &prc::model::TfModel::arm(),
+            &c,
+            prc::controller::Reference::Initial(&r0),
+        )?;
         for _ in 0..3 {
             let mut ctrl = ctrl0.clone();
             let mut x = x0.clone();

@@ -280,6 +280,7 @@ fn output_and_all_move_limits_satisfy_kkt() {
     let mut c = ConstrainedMpc::new(&mpc, &im, &lim).unwrap().unwrap();
     assert_eq!(c.mode(), QpMode::Full);
     assert!(c.has_output_limits());
+    assert_eq!(c.output_window(), (1, NC));
     let mut rng = Rng(5);
     let mut solved = 0;
     for trial in 0..120 {
@@ -312,7 +313,8 @@ fn output_and_all_move_limits_satisfy_kkt() {
             }
         }
         let yfree = &mpc.cfx * &xm;
-        for i in 0..NP {
+        // The constraint window: no design delay, so the outputs at k+1..k+Nc.
+        for i in 0..NC {
             for ch in 0..2 {
                 let row = mpc.cphi.row(i * 2 + ch).transpose();
                 let rf = r_future[i * 2 + ch] + yfree[i * 2 + ch];
@@ -337,7 +339,7 @@ fn output_and_all_move_limits_satisfy_kkt() {
         }
         // Predicted outputs within limits (to solver tolerance).
         let y = &mpc.cfx * &xm + &mpc.cphi * &x;
-        for i in 0..NP {
+        for i in 0..NC {
             for ch in 0..2 {
                 let yi = y[i * 2 + ch] + r_future[i * 2 + ch];
                 assert!(yi <= lim.y_max[ch] + 1e-7 && yi >= lim.y_min[ch] - 1e-7);
@@ -350,8 +352,8 @@ fn output_and_all_move_limits_satisfy_kkt() {
 #[test]
 fn infeasible_output_limits_fall_back_to_saturated_move() {
     let (mpc, im) = setup();
-    // The predicted outputs must stay in [4.99, 5.01] for 20 samples while ũ = 0 after 6:
-    // impossible, the free response decays.
+    // The predicted outputs must stay in [4.99, 5.01] over the 6 samples of the window
+    // from a state far away, with |u| ≤ 1: impossible.
     let lim = Limits {
         u_min: vec![-1.0, -1.0],
         u_max: vec![1.0, 1.0],

@@ -7,9 +7,12 @@
 //!   −Δumax + u(k−1) + µ̂(k) ≤ ũ(k) ≤ Δumax + u(k−1) + µ̂(k) (eq. 22);
 //! - optionally the amplitude on all Nc moves, with µ̂(k+i|k) = Cd Ad^i ξ̂(k) the internal
 //!   model's own prediction of the disturbance;
-//! - optionally output limits ymin ≤ r(k+i) + Cm x̂m(k+i|k) ≤ ymax, i = 1..Np, through
-//!   eq. 16 (the observer works on y − r, so the predicted output is the predicted error
-//!   plus the known future reference).
+//! - optionally output limits ymin ≤ r(k+i) + Cm x̂m(k+i|k) ≤ ymax through eq. 16 (the
+//!   observer works on y − r, so the predicted output is the predicted error plus the
+//!   known future reference), over the constraint window i = d+1..d+Nc (capped at Np; d =
+//!   the samples before any planned move reaches an output, the design delay), not over
+//!   the whole prediction horizon: see [`ConstrainedMpc::output_window`] and the
+//!   comment of the private `output_window` for why.
 //!
 //! A limit with |value| ≥ 1e300 (or ±∞) is "no limit" and creates no constraint row; the
 //! row set is fixed at design time, so Clarabel's problem is built once and each step only
@@ -150,10 +153,33 @@ enum Row {
     MoveUpper(usize, usize),
     /// −ũ_ch(k+i) ≤ −(umin_ch + µ̂_ch(k+i|k)).
     MoveLower(usize, usize),
-    /// (CmΦ)_{i,ch} Ũ ≤ ymax − r(k+i) − (CmAm^i x̂)_ch.
+    /// (CmΦ)_{i,ch} Ũ ≤ ymax − r(k+i) − (CmAm^i x̂)_ch, i in [`output_window`].
     OutUpper(usize, usize),
     /// −(CmΦ)_{i,ch} Ũ ≤ −(ymin − r(k+i) − (CmAm^i x̂)_ch).
     OutLower(usize, usize),
+}
+
+/// The prediction steps i (1-based, inclusive) whose outputs are limited: d+1..d+Nc
+/// capped at Np, where d is the number of leading block rows of `cphi` (the forced
+/// response) that are exactly zero, i.e. the samples no planned move can reach yet (the
+/// design delay; 0 for a plant with a direct path through ZOH).
+///
+/// Why not i = 1..Np: with the pulse parameterization ũ = 0 after Nc moves (u returns to
+/// the learned feedforward −µ̂), so the predicted error at i > d+Nc is only the free decay
+/// of what the first Nc moves stored. Holding y at a limit there, where the reference
+/// crosses it for seconds, can only be bought by storing a large error that is still on
+/// the right side of the limit after that decay; on the lightly damped arm (whose pulse
+/// response changes sign after ≈ 12 samples) the QP then asked for errors of ≈ 80° and
+/// the receding horizon kept them. Over the window the moves act on the outputs directly,
+/// the limit is met with moves of the size of the violation, and the next steps keep it
+/// (tests/output_limits.rs). The rows i ≤ d are left out as well: they do not depend on
+/// the moves, and a violation there would only make the QP infeasible.
+fn output_window(mpc: &Mpc) -> (usize, usize) {
+    let p = mpc.p;
+    let d = (0..mpc.np)
+        .take_while(|&i| mpc.cphi.rows(i * p, p).iter().all(|&v| v == 0.0))
+        .count();
+    (d + 1, (d + mpc.nc).min(mpc.np))
 }
 
 /// Solver settings: presolve must be off or Clarabel refuses data updates; tolerances
@@ -230,6 +256,8 @@ pub struct ConstrainedMpc {
     y_lo: Vec<f64>,
     y_hi: Vec<f64>,
     has_output_limits: bool,
+    /// [`output_window`] of the design.
+    y_window: (usize, usize),
     rows: Vec<Row>,
     /// Dense constraint matrix over the QP variables (rows × nvar), for the violation check.
     a: DMatrix<f64>,
@@ -239,7 +267,8 @@ pub struct ConstrainedMpc {
     q_map: DMatrix<f64>,
     /// [Cd; Cd Ad; …; Cd Ad^{Nc−1}], (Nc·m) × nξ.
     mu_pred: DMatrix<f64>,
-    /// Cm Am^i stacked, (Np·p) × n (output limits only).
+    /// Cm Am^i stacked for i = 1..(last step of [`output_window`]), × n (output limits
+    /// only; the rows before the window are computed but unused).
     cfx: DMatrix<f64>,
     solver: DefaultSolver<f64>,
     /// The QP data the solver was built from, to build an identical one on clone.
@@ -294,6 +323,7 @@ impl Clone for ConstrainedMpc {
             y_lo: self.y_lo.clone(),
             y_hi: self.y_hi.clone(),
             has_output_limits: self.has_output_limits,
+            y_window: self.y_window,
             rows: self.rows.clone(),
             a: self.a.clone(),
             full_gain: self.full_gain.clone(),
@@ -392,8 +422,9 @@ impl ConstrainedMpc {
                 }
             }
         }
+        let (y_first, y_last) = output_window(mpc);
         if has_output_limits {
-            for i in 1..=np {
+            for i in y_first..=y_last {
                 for ch in 0..p {
                     if y_hi[ch].is_finite() {
                         rows.push(Row::OutUpper(i, ch));
@@ -472,18 +503,23 @@ impl ConstrainedMpc {
             y_lo,
             y_hi,
             has_output_limits,
+            y_window: (y_first, y_last),
             rows,
             a,
             full_gain: mpc.full_gain.clone(),
             q_map,
             mu_pred,
-            cfx: mpc.cfx.clone(),
+            cfx: if has_output_limits {
+                mpc.cfx.rows(0, y_last * p).into_owned()
+            } else {
+                DMatrix::zeros(0, n)
+            },
             solver,
             p_csc,
             a_csc,
             u_unc: DVector::zeros(npar),
             mu_buf: DVector::zeros(nc * m),
-            yfree: DVector::zeros(np * p),
+            yfree: DVector::zeros(if has_output_limits { y_last * p } else { 0 }),
             q_buf: vec![0.0; nvar],
             b_buf: vec![0.0; nrows],
             lo: vec![f64::NEG_INFINITY; m],
@@ -516,7 +552,8 @@ impl ConstrainedMpc {
     /// Computes the constrained first move ũ(k) into `out` (m values).
     ///
     /// `xm` = x̂m(k) (n), `xi` = ξ̂(k) (γ·m), `u_prev` = u(k−1) (m), `r_future` =
-    /// r(k+1), …, r(k+Np) stacked (Np·p; only read when output limits are active).
+    /// r(k+1), …, r(k+Np) stacked (Np·p; only read when output limits are active, and
+    /// then only over the constraint window of [`ConstrainedMpc::output_window`]).
     /// Allocation-free except inside Clarabel's solve.
     ///
     /// # Panics
@@ -643,6 +680,13 @@ impl ConstrainedMpc {
     /// Variables of the QP in use (Nc·m full, m condensed).
     pub fn n_variables(&self) -> usize {
         self.a.ncols()
+    }
+
+    /// The prediction steps (first, last; 1-based, inclusive) whose outputs are limited
+    /// when output limits are active: d+1..d+Nc capped at Np, d = the design delay (see
+    /// the module docs).
+    pub fn output_window(&self) -> (usize, usize) {
+        self.y_window
     }
 
     /// Np (r_future must hold Np·p values when output limits are active).

@@ -79,7 +79,7 @@
       <Real/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="qp_status" valueReference="10" description="0 unconstrained optimum, 1 QP solved, 2 fallback after QP failure" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="qp_status" valueReference="10" description="0 unconstrained optimum, 1 QP solved, 2 fallback after QP failure, 3 QP solved with an output limit relaxed" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
     <!-- index 12 -->

@@ -178,7 +178,9 @@ static VARIABLES: [Variable; 43] = [
         .describe("Estimated periodic input disturbance 2, mu^ = Cd xi^"),
     Variable::integer("qp_status", QP_STATUS)
         .output(Variability::Discrete)
-        .describe("0 unconstrained optimum, 1 QP solved, 2 fallback after QP failure"),
+        .describe(
+            "0 unconstrained optimum, 1 QP solved, 2 fallback after QP failure, 3 QP solved with an output limit relaxed",
+        ),
     param(id::TS, TS),
     param(id::NP, NP),
     param(id::NC, NC),

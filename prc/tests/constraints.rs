@@ -326,7 +326,11 @@ fn output_and_all_move_limits_satisfy_kkt() {
         let b = DVector::from_iterator(rows.len(), rows.iter().map(|r| r.1));
         let f = &mpc.phi_t_q_fx * &xm;
         // Optimality certificate for the whole Ũ Clarabel returned, then the first move.
-        let x = DVector::from_column_slice(c.last_solution());
+        // (The slacks of the soft output rows follow the moves; a solved, not softened QP
+        // has them at 0 and is the hard QP's solution.)
+        let npar = mpc.n_params();
+        let x = DVector::from_column_slice(&c.last_solution()[..npar]);
+        assert!(c.last_solution()[npar..].iter().all(|s| s.abs() < 1e-6));
         kkt_check(&mpc.hessian, &f, &a, &b, &x, 1e-6);
         let mu0 = mu_pred(&im, &case.xi, 0);
         for ch in 0..2 {
@@ -349,11 +353,35 @@ fn output_and_all_move_limits_satisfy_kkt() {
     assert!(solved >= 10, "only {solved} cases needed the QP");
 }
 
+/// The soft QP's objective at the move vector `x` (independent of the solver): ½xᵀHx + fᵀx
+/// plus SLACK_WEIGHT times the largest violation of each limited output channel over the
+/// window i = 1..NC.
+fn soft_objective(
+    mpc: &Mpc,
+    lim: &Limits,
+    xm: &DVector<f64>,
+    r_future: &[f64],
+    x: &DVector<f64>,
+) -> f64 {
+    let f = &mpc.phi_t_q_fx * xm;
+    let mut j = 0.5 * x.dot(&(&mpc.hessian * x)) + f.dot(x);
+    let y = &mpc.cfx * xm + &mpc.cphi * x;
+    for ch in 0..2 {
+        let mut worst = 0.0f64;
+        for i in 0..NC {
+            let yi = y[i * 2 + ch] + r_future[i * 2 + ch];
+            worst = worst.max(yi - lim.y_max[ch]).max(lim.y_min[ch] - yi);
+        }
+        j += prc::constraints::SLACK_WEIGHT * worst;
+    }
+    j
+}
+
 #[test]
-fn infeasible_output_limits_fall_back_to_saturated_move() {
+fn unreachable_output_limits_are_softened_to_the_least_violation() {
     let (mpc, im) = setup();
     // The predicted outputs must stay in [4.99, 5.01] over the 6 samples of the window
-    // from a state far away, with |u| ≤ 1: impossible.
+    // from a state far away, with |u| ≤ 1: impossible, so the rows are relaxed.
     let lim = Limits {
         u_min: vec![-1.0, -1.0],
         u_max: vec![1.0, 1.0],
@@ -365,18 +393,40 @@ fn infeasible_output_limits_fall_back_to_saturated_move() {
     let mut c = ConstrainedMpc::new(&mpc, &im, &lim).unwrap().unwrap();
     let mut rng = Rng(9);
     let case = random_case(&mut rng, mpc.n, im.dim(), 8.0);
+    let r_future = [0.0; 2 * NP];
     let mut out = [0.0; 2];
-    let rep = c.first_move(&case.xm, &case.xi, &case.u_prev, &[0.0; 2 * NP], &mut out);
-    assert_eq!(rep.status, QpStatus::Fallback, "{rep:?}");
-    assert_eq!(rep.status.code(), 2);
-    let u = unconstrained(&mpc, &case.xm);
+    let rep = c.first_move(&case.xm, &case.xi, &case.u_prev, &r_future, &mut out);
+    assert_eq!(rep.status, QpStatus::Softened, "{rep:?}");
+    assert_eq!(rep.status.code(), 3);
     let mu = mu_pred(&im, &case.xi, 0);
     for ch in 0..2 {
-        let expect = u[ch].clamp(lim.u_min[ch] + mu[ch], lim.u_max[ch] + mu[ch]);
-        assert_eq!(out[ch], expect);
+        let u = out[ch] - mu[ch];
+        assert!(u <= lim.u_max[ch] + 1e-9 && u >= lim.u_min[ch] - 1e-9);
     }
-    // At least one channel really was saturated.
-    assert!((0..2).any(|ch| (out[ch] - u[ch]).abs() > 1e-3));
+    // Optimality of the soft problem, checked on its objective computed here: no move
+    // vector nearby that keeps the first move in its box does better (a convex
+    // objective: local = global).
+    let npar = mpc.n_params();
+    let xm = DVector::from_column_slice(&case.xm);
+    let x = DVector::from_column_slice(&c.last_solution()[..npar]);
+    let j0 = soft_objective(&mpc, &lim, &xm, &r_future, &x);
+    let (lo, hi): (Vec<f64>, Vec<f64>) = (0..2)
+        .map(|ch| (lim.u_min[ch] + mu[ch], lim.u_max[ch] + mu[ch]))
+        .unzip();
+    let mut tried = 0;
+    for _ in 0..400 {
+        let d = DVector::from_fn(npar, |_, _| rng.next());
+        for eps in [1e-2, 1e-4] {
+            let mut y = &x + &d * eps;
+            for ch in 0..2 {
+                y[ch] = y[ch].clamp(lo[ch], hi[ch]);
+            }
+            tried += 1;
+            let j = soft_objective(&mpc, &lim, &xm, &r_future, &y);
+            assert!(j >= j0 - 1e-6 * j0.abs(), "{j} < {j0}");
+        }
+    }
+    assert!(tried > 0);
 }
 
 #[test]

@@ -40,13 +40,18 @@ struct Outcome {
     other_error: f64,
     /// Samples of the last period at which the QP was solved.
     solved: usize,
-    /// Samples of the last period with the fallback move.
+    /// Samples of the whole run with the fallback move.
     fallbacks: usize,
+    /// Samples of the last period with a relaxed output limit.
+    softened: usize,
 }
 
-fn run(base: ControllerConfig, lim: OutputLimit) -> Outcome {
+/// The loop with the plant's input gains `gain` (1 = the design model) for `periods`
+/// periods; the last one is evaluated.
+fn run(base: ControllerConfig, lim: OutputLimit, gain: [f64; 2], periods: usize) -> Outcome {
     let tp = common::arm(0.05);
-    let plant = DiscretePlant::new(tp.am.clone(), tp.bm.clone(), tp.cm.clone());
+    let mut plant = DiscretePlant::new(tp.am.clone(), tp.bm.clone(), tp.cm.clone());
+    plant.gain = gain.to_vec();
     let mut limits = Limits {
         y_min: vec![f64::NEG_INFINITY; 2],
         y_max: vec![f64::INFINITY; 2],
@@ -64,16 +69,22 @@ fn run(base: ControllerConfig, lim: OutputLimit) -> Outcome {
     let x0 = plant
         .at_rest_state(&common::pick_and_place(0))
         .expect("at-rest state");
-    let sim = simulate(&mut c, &plant, &x0, &reference, None, PERIODS * N).expect("loop");
+    let sim = simulate(&mut c, &plant, &x0, &reference, None, periods * N).expect("loop");
+    let all_fallbacks = sim
+        .qp_status
+        .iter()
+        .filter(|&&s| s == QpStatus::Fallback)
+        .count();
     let (ch, other) = (lim.ch, 1 - lim.ch);
     let mut out = Outcome {
         beyond: f64::NEG_INFINITY,
         deviation: 0.0,
         other_error: 0.0,
         solved: 0,
-        fallbacks: 0,
+        fallbacks: all_fallbacks,
+        softened: 0,
     };
-    for k in (PERIODS - 1) * N..PERIODS * N {
+    for k in (periods - 1) * N..periods * N {
         let (y, r) = (&sim.y[k], &sim.r[k]);
         let (target, beyond) = if lim.upper {
             (r[ch].min(lim.value), y[ch] - lim.value)
@@ -86,6 +97,7 @@ fn run(base: ControllerConfig, lim: OutputLimit) -> Outcome {
         match sim.qp_status[k] {
             QpStatus::Solved => out.solved += 1,
             QpStatus::Fallback => out.fallbacks += 1,
+            QpStatus::Softened => out.softened += 1,
             QpStatus::Unconstrained => {}
         }
     }
@@ -128,10 +140,11 @@ fn limits_inside_the_reference() -> Vec<OutputLimit> {
 /// reference moves at up to ≈ 1.2°/sample and the output must brake onto the limit.
 fn check(mode: &str, base: ControllerConfig, beyond: f64, deviation: f64, other: f64) {
     for lim in limits_inside_the_reference() {
-        let o = run(base.clone(), lim);
+        let o = run(base.clone(), lim, [1.0; 2], PERIODS);
         eprintln!("{mode} {lim:?}: {o:?}");
         assert!(o.solved > 0, "{mode} {lim:?}: the limit never bound");
         assert_eq!(o.fallbacks, 0, "{mode} {lim:?}: {o:?}");
+        assert_eq!(o.softened, 0, "{mode} {lim:?}: {o:?}");
         assert!(o.beyond <= beyond, "{mode} {lim:?}: {o:?}");
         assert!(o.deviation <= deviation, "{mode} {lim:?}: {o:?}");
         assert!(o.other_error <= other, "{mode} {lim:?}: {o:?}");
@@ -174,5 +187,29 @@ fn output_window_follows_the_design_delay() {
         let c = Controller::design(cfg, &tp.am, &tp.bm, &tp.cm, &[0.0; 2]).expect("design");
         let window = c.constraints().expect("limits").output_window();
         assert_eq!(window, (d + 1, (d + nc).min(np)), "d {d} nc {nc} np {np}");
+    }
+}
+
+/// The recommended mode is made for plant mismatch: with joint 2's input gain 0.3 or 3
+/// (docs/REPORT.md's bounds) the limit still holds after 60 periods (systems/robust.toml), and no step
+/// falls back (with hard output rows some steps of the transient had no feasible move,
+/// or Clarabel hit its iteration limit, and the output limits were dropped there).
+#[test]
+fn recommended_keeps_the_limit_under_input_gain_mismatch() {
+    let lim = OutputLimit {
+        ch: 1,
+        upper: true,
+        value: reference_range()[1].1 - 5.0,
+    };
+    for g in [0.3, 3.0] {
+        let o = run(ControllerConfig::recommended(), lim, [1.0, g], 60);
+        eprintln!("gain2 {g}: {o:?}");
+        assert_eq!(o.fallbacks, 0, "gain2 {g}: {o:?}");
+        assert_eq!(o.softened, 0, "gain2 {g}: {o:?}");
+        assert!(o.solved > 0 && o.beyond <= 0.2, "gain2 {g}: {o:?}");
+        assert!(
+            o.deviation <= 1.5 && o.other_error <= 2.0,
+            "gain2 {g}: {o:?}"
+        );
     }
 }

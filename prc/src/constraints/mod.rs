@@ -27,9 +27,12 @@
 #![warn(missing_docs)]
 
 mod limits;
+mod output;
 
 pub use limits::{Limits, NO_LIMIT, is_limit};
 use limits::{lower, upper};
+use output::output_window;
+pub use output::{SLACK_ACTIVE, SLACK_WEIGHT};
 
 use crate::controller::ConfigError;
 use crate::internal_model::InternalModel;
@@ -53,6 +56,10 @@ pub enum QpStatus {
     /// 2: the QP failed or is infeasible; the unconstrained first move saturated to the
     /// first-move box is used. The caller should log a warning.
     Fallback,
+    /// 3: the QP was solved with an output limit relaxed: no move meets every output
+    /// limit over the window, the move minimizes the largest violation first
+    /// ([`SLACK_WEIGHT`]).
+    Softened,
 }
 
 impl QpStatus {
@@ -62,6 +69,7 @@ impl QpStatus {
             QpStatus::Unconstrained => 0,
             QpStatus::Solved => 1,
             QpStatus::Fallback => 2,
+            QpStatus::Softened => 3,
         }
     }
 }
@@ -157,29 +165,9 @@ enum Row {
     OutUpper(usize, usize),
     /// −(CmΦ)_{i,ch} Ũ ≤ −(ymin − r(k+i) − (CmAm^i x̂)_ch).
     OutLower(usize, usize),
-}
-
-/// The prediction steps i (1-based, inclusive) whose outputs are limited: d+1..d+Nc
-/// capped at Np, where d is the number of leading block rows of `cphi` (the forced
-/// response) that are exactly zero, i.e. the samples no planned move can reach yet (the
-/// design delay; 0 for a plant with a direct path through ZOH).
-///
-/// Why not i = 1..Np: with the pulse parameterization ũ = 0 after Nc moves (u returns to
-/// the learned feedforward −µ̂), so the predicted error at i > d+Nc is only the free decay
-/// of what the first Nc moves stored. Holding y at a limit there, where the reference
-/// crosses it for seconds, can only be bought by storing a large error that is still on
-/// the right side of the limit after that decay; on the lightly damped arm (whose pulse
-/// response changes sign after ≈ 12 samples) the QP then asked for errors of ≈ 80° and
-/// the receding horizon kept them. Over the window the moves act on the outputs directly,
-/// the limit is met with moves of the size of the violation, and the next steps keep it
-/// (tests/output_limits.rs). The rows i ≤ d are left out as well: they do not depend on
-/// the moves, and a violation there would only make the QP infeasible.
-fn output_window(mpc: &Mpc) -> (usize, usize) {
-    let p = mpc.p;
-    let d = (0..mpc.np)
-        .take_while(|&i| mpc.cphi.rows(i * p, p).iter().all(|&v| v == 0.0))
-        .count();
-    (d + 1, (d + mpc.nc).min(mpc.np))
+    /// −s_j ≤ 0 for the slack j of a limited output channel (the output rows of that
+    /// channel are relaxed by s_j).
+    SlackNonneg(usize),
 }
 
 /// Solver settings: presolve must be off or Clarabel refuses data updates; tolerances
@@ -249,6 +237,8 @@ pub struct ConstrainedMpc {
     n: usize,
     np: usize,
     npar: usize,
+    /// Move variables of the QP (npar full, m condensed); the slacks follow them.
+    nmove: usize,
     /// Normalized limits (±∞ = none).
     amp_lo: Vec<f64>,
     amp_hi: Vec<f64>,
@@ -286,14 +276,18 @@ pub struct ConstrainedMpc {
 }
 
 /// The Clarabel problem for quadratic term `p` (upper triangle) and rows `a`, set up with
-/// the canonical q = 0, b = 1: Clarabel's cost scaling depends on q at set-up, so a fixed
+/// the canonical q = 0 on the `nmove` moves (the slacks after them at their fixed
+/// [`SLACK_WEIGHT`]), b = 1: Clarabel's cost scaling depends on q at set-up, so a fixed
 /// set-up makes every solver built from the same data identical, whatever was solved
-/// before (q and b are replaced before every solve).
+/// before (q of the moves and b are replaced before every solve).
 fn build_solver(
     p: &CscMatrix<f64>,
     a: &CscMatrix<f64>,
+    nmove: usize,
 ) -> Result<DefaultSolver<f64>, ConstraintError> {
-    let q0 = vec![0.0; p.n];
+    let q0: Vec<f64> = (0..p.n)
+        .map(|j| if j < nmove { 0.0 } else { SLACK_WEIGHT })
+        .collect();
     let b0 = vec![1.0; a.m];
     let solver = DefaultSolver::new(p, &q0, a, &b0, &[NonnegativeConeT(a.m)], settings())
         .map_err(|e| ConstraintError::Setup(e.to_string()))?;
@@ -312,6 +306,7 @@ impl Clone for ConstrainedMpc {
     fn clone(&self) -> Self {
         Self {
             mode: self.mode,
+            nmove: self.nmove,
             m: self.m,
             p: self.p,
             n: self.n,
@@ -330,7 +325,7 @@ impl Clone for ConstrainedMpc {
             q_map: self.q_map.clone(),
             mu_pred: self.mu_pred.clone(),
             cfx: self.cfx.clone(),
-            solver: build_solver(&self.p_csc, &self.a_csc)
+            solver: build_solver(&self.p_csc, &self.a_csc, self.nmove)
                 .expect("the same QP data built a solver before"),
             p_csc: self.p_csc.clone(),
             a_csc: self.a_csc.clone(),
@@ -435,21 +430,46 @@ impl ConstrainedMpc {
                 }
             }
         }
+        // One slack per limited output channel, after the moves (output limits need the
+        // full QP, so the moves are the npar first variables).
+        let mut slack_of = vec![usize::MAX; p];
+        let mut ns = 0;
+        for ch in 0..p {
+            if has_output_limits && (y_lo[ch].is_finite() || y_hi[ch].is_finite()) {
+                slack_of[ch] = ns;
+                rows.push(Row::SlackNonneg(ns));
+                ns += 1;
+            }
+        }
 
-        let nvar = match mode {
+        let nmove = match mode {
             QpMode::Full => npar,
             QpMode::Condensed => m,
         };
+        let nvar = nmove + ns;
         let mut a = DMatrix::zeros(rows.len(), nvar);
         for (r, row) in rows.iter().enumerate() {
             match *row {
                 Row::FirstUpper(ch) => a[(r, ch)] = 1.0,
                 Row::FirstLower(ch) => a[(r, ch)] = -1.0,
                 // Move i is L(i)·Ũ (a unit row for the pulse basis, Laguerre otherwise).
-                Row::MoveUpper(i, ch) => a.row_mut(r).copy_from(&mpc.input_map(i).row(ch)),
-                Row::MoveLower(i, ch) => a.row_mut(r).copy_from(&(-mpc.input_map(i).row(ch))),
-                Row::OutUpper(i, ch) => a.row_mut(r).copy_from(&mpc.cphi.row((i - 1) * p + ch)),
-                Row::OutLower(i, ch) => a.row_mut(r).copy_from(&(-mpc.cphi.row((i - 1) * p + ch))),
+                Row::MoveUpper(i, ch) => a
+                    .view_mut((r, 0), (1, nmove))
+                    .copy_from(&mpc.input_map(i).row(ch)),
+                Row::MoveLower(i, ch) => a
+                    .view_mut((r, 0), (1, nmove))
+                    .copy_from(&(-mpc.input_map(i).row(ch))),
+                Row::OutUpper(i, ch) => {
+                    let row = mpc.cphi.row((i - 1) * p + ch);
+                    a.view_mut((r, 0), (1, nmove)).copy_from(&row);
+                    a[(r, nmove + slack_of[ch])] = -1.0;
+                }
+                Row::OutLower(i, ch) => {
+                    let row = mpc.cphi.row((i - 1) * p + ch);
+                    a.view_mut((r, 0), (1, nmove)).copy_from(&(-row));
+                    a[(r, nmove + slack_of[ch])] = -1.0;
+                }
+                Row::SlackNonneg(j) => a[(r, nmove + j)] = -1.0,
             }
         }
 
@@ -486,9 +506,12 @@ impl ConstrainedMpc {
 
         let mu_pred = im.disturbance_prediction(nc);
 
-        let p_csc = upper_csc(&p_mat);
+        // No quadratic term on the slacks (linear exact penalty).
+        let mut p_full = DMatrix::zeros(nvar, nvar);
+        p_full.view_mut((0, 0), (nmove, nmove)).copy_from(&p_mat);
+        let p_csc = upper_csc(&p_full);
         let a_csc = dense_csc(&a);
-        let solver = build_solver(&p_csc, &a_csc)?;
+        let solver = build_solver(&p_csc, &a_csc, nmove)?;
         let nrows = rows.len();
         Ok(Some(Self {
             mode,
@@ -520,7 +543,10 @@ impl ConstrainedMpc {
             u_unc: DVector::zeros(npar),
             mu_buf: DVector::zeros(nc * m),
             yfree: DVector::zeros(if has_output_limits { y_last * p } else { 0 }),
-            q_buf: vec![0.0; nvar],
+            q_buf: (0..nvar)
+                .map(|j| if j < nmove { 0.0 } else { SLACK_WEIGHT })
+                .collect(),
+            nmove,
             b_buf: vec![0.0; nrows],
             lo: vec![f64::NEG_INFINITY; m],
             hi: vec![f64::INFINITY; m],
@@ -613,12 +639,14 @@ impl ConstrainedMpc {
                     let k = (i - 1) * p + ch;
                     -(self.y_lo[ch] - r_future[k] - self.yfree[k])
                 }
+                Row::SlackNonneg(_) => 0.0,
             };
         }
         // Exact skip: if Ũ* satisfies every row it is the constrained optimum.
-        let nvar = self.a.ncols();
-        let x_unc = self.u_unc.rows(0, nvar);
-        self.ax.gemv(1.0, &self.a, &x_unc, 0.0);
+        // (Ũ*, s = 0): only the move columns of A.
+        let nmove = self.nmove;
+        let x_unc = self.u_unc.rows(0, nmove);
+        self.ax.gemv(1.0, &self.a.columns(0, nmove), &x_unc, 0.0);
         // (A NaN comparison counts as a violation, hence `partial_cmp`.)
         let violated = (0..self.rows.len()).any(|r| {
             !matches!(
@@ -633,7 +661,8 @@ impl ConstrainedMpc {
 
         // Linear term: f = ΦᵀQ̄Fx x̂m (full) or g = G x̂m (condensed).
         {
-            let mut q = nalgebra::DVectorViewMut::from_slice(&mut self.q_buf, nvar);
+            // (The slack entries stay at SLACK_WEIGHT.)
+            let mut q = nalgebra::DVectorViewMut::from_slice(&mut self.q_buf[..nmove], nmove);
             q.gemv(1.0, &self.q_map, &xm_v, 0.0);
         }
         let updated =
@@ -666,7 +695,14 @@ impl ConstrainedMpc {
             *o = o.max(lo).min(hi);
         }
         if ok {
-            report.status = QpStatus::Solved;
+            let softened = self.solver.solution.x[nmove..]
+                .iter()
+                .any(|&s| s > SLACK_ACTIVE);
+            report.status = if softened {
+                QpStatus::Softened
+            } else {
+                QpStatus::Solved
+            };
         }
         report
     }

@@ -6,8 +6,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr;
 
 use super::{
-    INSTANCE_MAGIC, Instance, check_arrays, fail, lookup, non_finite_output, opt_str, resolve,
-    type_tag, with_instance,
+    INSTANCE_MAGIC, Instance, RealIo, check_arrays, fail, lookup, opt_str, resolve, type_tag,
+    with_instance,
 };
 use crate::ffi::*;
 use crate::fsm::{Mask, State};
@@ -48,6 +48,16 @@ pub unsafe fn instantiate<M: Model>(
         if callbacks.logger.is_none() {
             return ptr::null_mut();
         }
+        // SAFETY: NULL or a zero-terminated string (FMI contract).
+        let resources = match unsafe { opt_str(resource_location) } {
+            None => Resources::None,
+            Some(s) => match resource::resource_dir(&s.to_string_lossy()) {
+                Ok(dir) => Resources::Dir(dir),
+                Err(e) => Resources::Invalid(e),
+            },
+        };
+        // The table may come from the resources: chosen before the first M::info().
+        let prepared = M::prepare(&resources);
         let info = M::info();
         // SAFETY: NULL or a zero-terminated string (FMI contract).
         let name = unsafe { opt_str(instance_name) }.map(|s| s.to_string_lossy().into_owned());
@@ -64,6 +74,10 @@ pub unsafe fn instantiate<M: Model>(
                 return ptr::null_mut();
             }
         };
+        if let Err(e) = prepared {
+            logger.error(&format!("fmi2Instantiate: {e}"));
+            return ptr::null_mut();
+        }
         if fmu_type != FMI2_CO_SIMULATION {
             logger.error(&format!(
                 "fmi2Instantiate: {} supports Co-Simulation only (fmuType = {fmu_type} requested, fmi2CoSimulation = 1)",
@@ -81,14 +95,6 @@ pub unsafe fn instantiate<M: Model>(
             ));
             return ptr::null_mut();
         }
-        // SAFETY: NULL or a zero-terminated string (FMI contract).
-        let resources = match unsafe { opt_str(resource_location) } {
-            None => Resources::None,
-            Some(s) => match resource::resource_dir(&s.to_string_lossy()) {
-                Ok(dir) => Resources::Dir(dir),
-                Err(e) => Resources::Invalid(e),
-            },
-        };
         let ctx = InstantiateContext {
             instance_name: &name,
             resources: &resources,
@@ -121,6 +127,7 @@ pub unsafe fn instantiate<M: Model>(
             resources,
             guid: own_guid,
             returned_strings: Vec::new(),
+            real_io: RealIo::of(info),
         });
         Box::into_raw(inst).cast()
     }));
@@ -283,7 +290,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
                 inst.state = State::Error;
                 return fail(&inst.logger, format!("{f}: {e}"));
             }
-            if let Some((v, x)) = non_finite_output::<M>(&inst.values) {
+            if let Some((v, x)) = inst.non_finite_output() {
                 inst.state = State::Error;
                 return fail(
                     &inst.logger,
@@ -462,6 +469,7 @@ pub unsafe fn get_string<M: Model>(
 }
 
 /// Check that `var` may be set now; `Err` is the message.
+#[inline]
 fn check_settable(var: &Variable, state: State, fname: &str) -> Result<(), String> {
     let ok = match state {
         State::Instantiated | State::InitializationMode => var.settable_before_init(),
@@ -471,7 +479,13 @@ fn check_settable(var: &Variable, state: State, fname: &str) -> Result<(), Strin
     if ok {
         return Ok(());
     }
-    Err(match var.causality {
+    Err(not_settable(var, state, fname))
+}
+
+/// Why `var` cannot be set in `state` (off the per-call path).
+#[cold]
+fn not_settable(var: &Variable, state: State, fname: &str) -> String {
+    match var.causality {
         Causality::Output => format!(
             "{fname}: '{}' is an output; outputs cannot be set",
             var.name
@@ -489,7 +503,7 @@ fn check_settable(var: &Variable, state: State, fname: &str) -> Result<(), Strin
         Causality::Input | Causality::Independent => {
             format!("{fname}: '{}' cannot be set in state {state}", var.name)
         }
-    })
+    }
 }
 
 /// The setters are atomic: every value is checked first, and nothing is stored if one is
@@ -544,6 +558,7 @@ macro_rules! setter {
     };
 }
 
+#[inline]
 fn check_real(var: &Variable, x: f64) -> Result<(), String> {
     if var.causality == Causality::Input && !x.is_finite() {
         return Err(format!("input '{}' must be finite, got {x}", var.name));

@@ -9,7 +9,7 @@
 //!
 //! The difference of the two totals ("Collected") divided by 4000 is the cost of one step.
 //! Cases: `k2` (Table 1), `amp80` (first-move amplitude limits at 80 % of the peaks),
-//! `amp80_all` (the same on all moves), `ylim` (output limits, full QP with 80 rows),
+//! `amp80_all` (the same on all moves), `ylim` (output limits, full QP with 26 rows),
 //! `robust` (modal K = 40), `design_k2`,
 //! `design_k20` (the count is then the number of designs), `plant`, `plant_delay` (the
 //! ArmPlant math at h = 0.05, without / with a 0.12 s dead time; the count is steps).

@@ -191,9 +191,10 @@ fn output_window_follows_the_design_delay() {
 }
 
 /// The recommended mode is made for plant mismatch: with joint 2's input gain 0.3 or 3
-/// (docs/REPORT.md's bounds) the limit still holds after 60 periods (systems/robust.toml), and no step
-/// falls back (with hard output rows some steps of the transient had no feasible move,
-/// or Clarabel hit its iteration limit, and the output limits were dropped there).
+/// (docs/REPORT.md's bounds) the limit still holds after 60 periods (systems/robust.toml),
+/// and no step falls back (with hard output rows, the cosim runs of the recommended
+/// mode with these gains had 1–2 fallback steps in 24000, with the soft rows and a slack
+/// weight of 1e4 or more Clarabel hit its iteration limit on a few steps).
 #[test]
 fn recommended_keeps_the_limit_under_input_gain_mismatch() {
     let lim = OutputLimit {

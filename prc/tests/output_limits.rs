@@ -167,6 +167,17 @@ fn recommended_output_rides_the_limit_and_tracks_elsewhere() {
     );
 }
 
+/// The Laguerre parameterization (sec. 3) decays instead of stopping after Nc moves;
+/// the window is the same, and so is the expectation.
+#[test]
+fn laguerre_output_rides_the_limit_and_tracks_elsewhere() {
+    let base = ControllerConfig {
+        basis: prc::mpc::InputBasis::Laguerre { a: 0.5, terms: 4 },
+        ..ControllerConfig::default()
+    };
+    check("Laguerre", base, 1.0, 3.0, 4.0);
+}
+
 /// The constraint window starts after the design delay: the outputs at k+1..k+d cannot be
 /// moved by any planned move, the window is d+1..d+Nc (capped at Np).
 #[test]
@@ -193,7 +204,7 @@ fn output_window_follows_the_design_delay() {
 /// The recommended mode is made for plant mismatch: with joint 2's input gain 0.3 or 3
 /// (docs/REPORT.md's bounds) the limit still holds after 60 periods (systems/robust.toml),
 /// and no step falls back (with hard output rows, the cosim runs of the recommended
-/// mode with these gains had 1–2 fallback steps in 24000, with the soft rows and a slack
+/// mode with these gains had up to 2 fallback steps in 24000, with the soft rows and a slack
 /// weight of 1e4 or more Clarabel hit its iteration limit on a few steps).
 #[test]
 fn recommended_keeps_the_limit_under_input_gain_mismatch() {

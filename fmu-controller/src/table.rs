@@ -220,7 +220,7 @@ pub(crate) fn table(p: usize, m: usize, words: Words<'_>) -> Vec<Variable> {
         },
         one(Variable::integer("qp_status", 0)
             .output(Variability::Discrete)
-            .describe("0 unconstrained optimum, 1 QP solved, 2 fallback after QP failure")),
+            .describe("0 unconstrained optimum, 1 QP solved, 2 fallback after QP failure, 3 QP solved with an output limit relaxed")),
         one(param(id::TS, ts)),
         one(param(id::NP, None)),
         one(param(id::NC, None)),

@@ -7,9 +7,12 @@
 //!   −Δumax + u(k−1) + µ̂(k) ≤ ũ(k) ≤ Δumax + u(k−1) + µ̂(k) (eq. 22);
 //! - optionally the amplitude on all Nc moves, with µ̂(k+i|k) = Cd Ad^i ξ̂(k) the internal
 //!   model's own prediction of the disturbance;
-//! - optionally output limits ymin ≤ r(k+i) + Cm x̂m(k+i|k) ≤ ymax, i = 1..Np, through
-//!   eq. 16 (the observer works on y − r, so the predicted output is the predicted error
-//!   plus the known future reference).
+//! - optionally output limits ymin ≤ r(k+i) + Cm x̂m(k+i|k) ≤ ymax through eq. 16 (the
+//!   observer works on y − r, so the predicted output is the predicted error plus the
+//!   known future reference), over the constraint window i = d+1..d+Nc (capped at Np; d =
+//!   the samples before any planned move reaches an output, the design delay), not over
+//!   the whole prediction horizon: see [`ConstrainedMpc::output_window`] and the
+//!   comment of the private `output_window` for why.
 //!
 //! A limit with |value| ≥ 1e300 (or ±∞) is "no limit" and creates no constraint row; the
 //! row set is fixed at design time, so Clarabel's problem is built once and each step only
@@ -24,9 +27,14 @@
 #![warn(missing_docs)]
 
 mod limits;
+mod output;
+mod status;
 
 pub use limits::{Limits, NO_LIMIT, is_limit};
 use limits::{lower, upper};
+use output::output_window;
+pub use output::{SLACK_ACTIVE, SLACK_WEIGHT};
+pub use status::{MoveReport, QpMode, QpStatus, SolverStatusCode};
 
 use crate::controller::ConfigError;
 use crate::internal_model::InternalModel;
@@ -38,84 +46,6 @@ use clarabel::solver::{
 };
 use nalgebra::{DMatrix, DVector, DVectorView};
 use thiserror::Error;
-
-/// Outcome of a move computation (the FMU's `qp_status`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-pub enum QpStatus {
-    /// 0: the unconstrained optimum satisfies every limit and is used.
-    #[default]
-    Unconstrained,
-    /// 1: the QP was solved.
-    Solved,
-    /// 2: the QP failed or is infeasible; the unconstrained first move saturated to the
-    /// first-move box is used. The caller should log a warning.
-    Fallback,
-}
-
-impl QpStatus {
-    /// Integer code of `qp_status` (docs/interface.md §5).
-    pub fn code(self) -> i32 {
-        match self {
-            QpStatus::Unconstrained => 0,
-            QpStatus::Solved => 1,
-            QpStatus::Fallback => 2,
-        }
-    }
-}
-
-/// Which QP is solved.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum QpMode {
-    /// Only first-move limits: m-variable box QP after eliminating moves 2..Nc.
-    Condensed,
-    /// The full Nc·m-variable QP (all-moves or output limits).
-    Full,
-}
-
-/// Result of one constrained move.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct MoveReport {
-    /// What was used.
-    pub status: QpStatus,
-    /// Interior-point iterations (0 when no QP was solved).
-    pub iterations: u32,
-    /// The raw Clarabel status when a QP was solved.
-    pub solver_status: Option<SolverStatusCode>,
-}
-
-/// Clarabel's termination status, copied so the report is plain data.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SolverStatusCode {
-    /// Solved.
-    Solved,
-    /// Solved to reduced accuracy.
-    AlmostSolved,
-    /// (Almost) primal infeasible.
-    PrimalInfeasible,
-    /// (Almost) dual infeasible.
-    DualInfeasible,
-    /// Iteration or time limit.
-    Limit,
-    /// Numerical error, lack of progress, other.
-    Failed,
-}
-
-impl From<SolverStatus> for SolverStatusCode {
-    fn from(s: SolverStatus) -> Self {
-        match s {
-            SolverStatus::Solved => Self::Solved,
-            SolverStatus::AlmostSolved => Self::AlmostSolved,
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                Self::PrimalInfeasible
-            }
-            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
-                Self::DualInfeasible
-            }
-            SolverStatus::MaxIterations | SolverStatus::MaxTime => Self::Limit,
-            _ => Self::Failed,
-        }
-    }
-}
 
 /// Why the constrained move cannot be set up.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -150,10 +80,13 @@ enum Row {
     MoveUpper(usize, usize),
     /// −ũ_ch(k+i) ≤ −(umin_ch + µ̂_ch(k+i|k)).
     MoveLower(usize, usize),
-    /// (CmΦ)_{i,ch} Ũ ≤ ymax − r(k+i) − (CmAm^i x̂)_ch.
+    /// (CmΦ)_{i,ch} Ũ ≤ ymax − r(k+i) − (CmAm^i x̂)_ch, i in [`output_window`].
     OutUpper(usize, usize),
     /// −(CmΦ)_{i,ch} Ũ ≤ −(ymin − r(k+i) − (CmAm^i x̂)_ch).
     OutLower(usize, usize),
+    /// −s_j ≤ 0 for the slack j of a limited output channel (the output rows of that
+    /// channel are relaxed by s_j).
+    SlackNonneg(usize),
 }
 
 /// Solver settings: presolve must be off or Clarabel refuses data updates; tolerances
@@ -223,6 +156,8 @@ pub struct ConstrainedMpc {
     n: usize,
     np: usize,
     npar: usize,
+    /// Move variables of the QP (npar full, m condensed); the slacks follow them.
+    nmove: usize,
     /// Normalized limits (±∞ = none).
     amp_lo: Vec<f64>,
     amp_hi: Vec<f64>,
@@ -230,6 +165,8 @@ pub struct ConstrainedMpc {
     y_lo: Vec<f64>,
     y_hi: Vec<f64>,
     has_output_limits: bool,
+    /// [`output_window`] of the design.
+    y_window: (usize, usize),
     rows: Vec<Row>,
     /// Dense constraint matrix over the QP variables (rows × nvar), for the violation check.
     a: DMatrix<f64>,
@@ -239,7 +176,8 @@ pub struct ConstrainedMpc {
     q_map: DMatrix<f64>,
     /// [Cd; Cd Ad; …; Cd Ad^{Nc−1}], (Nc·m) × nξ.
     mu_pred: DMatrix<f64>,
-    /// Cm Am^i stacked, (Np·p) × n (output limits only).
+    /// Cm Am^i stacked for i = 1..(last step of [`output_window`]), × n (output limits
+    /// only; the rows before the window are computed but unused).
     cfx: DMatrix<f64>,
     solver: DefaultSolver<f64>,
     /// The QP data the solver was built from, to build an identical one on clone.
@@ -257,14 +195,18 @@ pub struct ConstrainedMpc {
 }
 
 /// The Clarabel problem for quadratic term `p` (upper triangle) and rows `a`, set up with
-/// the canonical q = 0, b = 1: Clarabel's cost scaling depends on q at set-up, so a fixed
+/// the canonical q = 0 on the `nmove` moves (the slacks after them at their fixed
+/// [`SLACK_WEIGHT`]), b = 1: Clarabel's cost scaling depends on q at set-up, so a fixed
 /// set-up makes every solver built from the same data identical, whatever was solved
-/// before (q and b are replaced before every solve).
+/// before (q of the moves and b are replaced before every solve).
 fn build_solver(
     p: &CscMatrix<f64>,
     a: &CscMatrix<f64>,
+    nmove: usize,
 ) -> Result<DefaultSolver<f64>, ConstraintError> {
-    let q0 = vec![0.0; p.n];
+    let q0: Vec<f64> = (0..p.n)
+        .map(|j| if j < nmove { 0.0 } else { SLACK_WEIGHT })
+        .collect();
     let b0 = vec![1.0; a.m];
     let solver = DefaultSolver::new(p, &q0, a, &b0, &[NonnegativeConeT(a.m)], settings())
         .map_err(|e| ConstraintError::Setup(e.to_string()))?;
@@ -283,6 +225,7 @@ impl Clone for ConstrainedMpc {
     fn clone(&self) -> Self {
         Self {
             mode: self.mode,
+            nmove: self.nmove,
             m: self.m,
             p: self.p,
             n: self.n,
@@ -294,13 +237,14 @@ impl Clone for ConstrainedMpc {
             y_lo: self.y_lo.clone(),
             y_hi: self.y_hi.clone(),
             has_output_limits: self.has_output_limits,
+            y_window: self.y_window,
             rows: self.rows.clone(),
             a: self.a.clone(),
             full_gain: self.full_gain.clone(),
             q_map: self.q_map.clone(),
             mu_pred: self.mu_pred.clone(),
             cfx: self.cfx.clone(),
-            solver: build_solver(&self.p_csc, &self.a_csc)
+            solver: build_solver(&self.p_csc, &self.a_csc, self.nmove)
                 .expect("the same QP data built a solver before"),
             p_csc: self.p_csc.clone(),
             a_csc: self.a_csc.clone(),
@@ -392,8 +336,9 @@ impl ConstrainedMpc {
                 }
             }
         }
+        let (y_first, y_last) = output_window(mpc);
         if has_output_limits {
-            for i in 1..=np {
+            for i in y_first..=y_last {
                 for ch in 0..p {
                     if y_hi[ch].is_finite() {
                         rows.push(Row::OutUpper(i, ch));
@@ -404,21 +349,46 @@ impl ConstrainedMpc {
                 }
             }
         }
+        // One slack per limited output channel, after the moves (output limits need the
+        // full QP, so the moves are the npar first variables).
+        let mut slack_of = vec![usize::MAX; p];
+        let mut ns = 0;
+        for ch in 0..p {
+            if has_output_limits && (y_lo[ch].is_finite() || y_hi[ch].is_finite()) {
+                slack_of[ch] = ns;
+                rows.push(Row::SlackNonneg(ns));
+                ns += 1;
+            }
+        }
 
-        let nvar = match mode {
+        let nmove = match mode {
             QpMode::Full => npar,
             QpMode::Condensed => m,
         };
+        let nvar = nmove + ns;
         let mut a = DMatrix::zeros(rows.len(), nvar);
         for (r, row) in rows.iter().enumerate() {
             match *row {
                 Row::FirstUpper(ch) => a[(r, ch)] = 1.0,
                 Row::FirstLower(ch) => a[(r, ch)] = -1.0,
                 // Move i is L(i)·Ũ (a unit row for the pulse basis, Laguerre otherwise).
-                Row::MoveUpper(i, ch) => a.row_mut(r).copy_from(&mpc.input_map(i).row(ch)),
-                Row::MoveLower(i, ch) => a.row_mut(r).copy_from(&(-mpc.input_map(i).row(ch))),
-                Row::OutUpper(i, ch) => a.row_mut(r).copy_from(&mpc.cphi.row((i - 1) * p + ch)),
-                Row::OutLower(i, ch) => a.row_mut(r).copy_from(&(-mpc.cphi.row((i - 1) * p + ch))),
+                Row::MoveUpper(i, ch) => a
+                    .view_mut((r, 0), (1, nmove))
+                    .copy_from(&mpc.input_map(i).row(ch)),
+                Row::MoveLower(i, ch) => a
+                    .view_mut((r, 0), (1, nmove))
+                    .copy_from(&(-mpc.input_map(i).row(ch))),
+                Row::OutUpper(i, ch) => {
+                    let row = mpc.cphi.row((i - 1) * p + ch);
+                    a.view_mut((r, 0), (1, nmove)).copy_from(&row);
+                    a[(r, nmove + slack_of[ch])] = -1.0;
+                }
+                Row::OutLower(i, ch) => {
+                    let row = mpc.cphi.row((i - 1) * p + ch);
+                    a.view_mut((r, 0), (1, nmove)).copy_from(&(-row));
+                    a[(r, nmove + slack_of[ch])] = -1.0;
+                }
+                Row::SlackNonneg(j) => a[(r, nmove + j)] = -1.0,
             }
         }
 
@@ -455,9 +425,12 @@ impl ConstrainedMpc {
 
         let mu_pred = im.disturbance_prediction(nc);
 
-        let p_csc = upper_csc(&p_mat);
+        // No quadratic term on the slacks (linear exact penalty).
+        let mut p_full = DMatrix::zeros(nvar, nvar);
+        p_full.view_mut((0, 0), (nmove, nmove)).copy_from(&p_mat);
+        let p_csc = upper_csc(&p_full);
         let a_csc = dense_csc(&a);
-        let solver = build_solver(&p_csc, &a_csc)?;
+        let solver = build_solver(&p_csc, &a_csc, nmove)?;
         let nrows = rows.len();
         Ok(Some(Self {
             mode,
@@ -472,19 +445,27 @@ impl ConstrainedMpc {
             y_lo,
             y_hi,
             has_output_limits,
+            y_window: (y_first, y_last),
             rows,
             a,
             full_gain: mpc.full_gain.clone(),
             q_map,
             mu_pred,
-            cfx: mpc.cfx.clone(),
+            cfx: if has_output_limits {
+                mpc.cfx.rows(0, y_last * p).into_owned()
+            } else {
+                DMatrix::zeros(0, n)
+            },
             solver,
             p_csc,
             a_csc,
             u_unc: DVector::zeros(npar),
             mu_buf: DVector::zeros(nc * m),
-            yfree: DVector::zeros(np * p),
-            q_buf: vec![0.0; nvar],
+            yfree: DVector::zeros(if has_output_limits { y_last * p } else { 0 }),
+            q_buf: (0..nvar)
+                .map(|j| if j < nmove { 0.0 } else { SLACK_WEIGHT })
+                .collect(),
+            nmove,
             b_buf: vec![0.0; nrows],
             lo: vec![f64::NEG_INFINITY; m],
             hi: vec![f64::INFINITY; m],
@@ -516,7 +497,8 @@ impl ConstrainedMpc {
     /// Computes the constrained first move ũ(k) into `out` (m values).
     ///
     /// `xm` = x̂m(k) (n), `xi` = ξ̂(k) (γ·m), `u_prev` = u(k−1) (m), `r_future` =
-    /// r(k+1), …, r(k+Np) stacked (Np·p; only read when output limits are active).
+    /// r(k+1), …, r(k+Np) stacked (Np·p; only read when output limits are active, and
+    /// then only over the constraint window of [`ConstrainedMpc::output_window`]).
     /// Allocation-free except inside Clarabel's solve.
     ///
     /// # Panics
@@ -576,12 +558,14 @@ impl ConstrainedMpc {
                     let k = (i - 1) * p + ch;
                     -(self.y_lo[ch] - r_future[k] - self.yfree[k])
                 }
+                Row::SlackNonneg(_) => 0.0,
             };
         }
         // Exact skip: if Ũ* satisfies every row it is the constrained optimum.
-        let nvar = self.a.ncols();
-        let x_unc = self.u_unc.rows(0, nvar);
-        self.ax.gemv(1.0, &self.a, &x_unc, 0.0);
+        // (Ũ*, s = 0): only the move columns of A.
+        let nmove = self.nmove;
+        let x_unc = self.u_unc.rows(0, nmove);
+        self.ax.gemv(1.0, &self.a.columns(0, nmove), &x_unc, 0.0);
         // (A NaN comparison counts as a violation, hence `partial_cmp`.)
         let violated = (0..self.rows.len()).any(|r| {
             !matches!(
@@ -596,7 +580,8 @@ impl ConstrainedMpc {
 
         // Linear term: f = ΦᵀQ̄Fx x̂m (full) or g = G x̂m (condensed).
         {
-            let mut q = nalgebra::DVectorViewMut::from_slice(&mut self.q_buf, nvar);
+            // (The slack entries stay at SLACK_WEIGHT.)
+            let mut q = nalgebra::DVectorViewMut::from_slice(&mut self.q_buf[..nmove], nmove);
             q.gemv(1.0, &self.q_map, &xm_v, 0.0);
         }
         let updated =
@@ -629,7 +614,14 @@ impl ConstrainedMpc {
             *o = o.max(lo).min(hi);
         }
         if ok {
-            report.status = QpStatus::Solved;
+            let softened = self.solver.solution.x[nmove..]
+                .iter()
+                .any(|&s| s > SLACK_ACTIVE);
+            report.status = if softened {
+                QpStatus::Softened
+            } else {
+                QpStatus::Solved
+            };
         }
         report
     }
@@ -643,6 +635,13 @@ impl ConstrainedMpc {
     /// Variables of the QP in use (Nc·m full, m condensed).
     pub fn n_variables(&self) -> usize {
         self.a.ncols()
+    }
+
+    /// The prediction steps (first, last; 1-based, inclusive) whose outputs are limited
+    /// when output limits are active: d+1..d+Nc capped at Np, d = the design delay (see
+    /// the module docs).
+    pub fn output_window(&self) -> (usize, usize) {
+        self.y_window
     }
 
     /// Np (r_future must hold Np·p values when output limits are active).

@@ -11,7 +11,7 @@ pub enum LimitKind {
     UMax,
     /// `du<j>_max`.
     DuMax,
-    /// `y<i>_min` (on the predicted outputs over Np).
+    /// `y<i>_min` (soft, on the predicted outputs d+1..d+Nc samples ahead).
     YMin,
     /// `y<i>_max`.
     YMax,
@@ -60,10 +60,14 @@ impl LimitKind {
                 format!("Rate limit |u{ch}(k) - u{ch}(k-1)| (>= 1e300: none)")
             }
             LimitKind::YMin => {
-                format!("Lower limit of predicted y{ch} over Np (<= -1e300: none)")
+                format!(
+                    "Soft lower limit of predicted y{ch}, samples d+1..d+Nc ahead (<= -1e300: none)"
+                )
             }
             LimitKind::YMax => {
-                format!("Upper limit of predicted y{ch} over Np (>= 1e300: none)")
+                format!(
+                    "Soft upper limit of predicted y{ch}, samples d+1..d+Nc ahead (>= 1e300: none)"
+                )
             }
         }
     }

@@ -208,7 +208,7 @@ pub const PARAMS: [Param; N_PARAMS] = [
         real(
             "y1_min",
             -NO_LIMIT,
-            "Lower limit of predicted y1 over Np (<= -1e300: none)",
+            "Soft lower limit of predicted y1, samples d+1..d+Nc ahead (<= -1e300: none)",
         ),
         "deg",
     ),
@@ -216,7 +216,7 @@ pub const PARAMS: [Param; N_PARAMS] = [
         real(
             "y1_max",
             NO_LIMIT,
-            "Upper limit of predicted y1 over Np (>= 1e300: none)",
+            "Soft upper limit of predicted y1, samples d+1..d+Nc ahead (>= 1e300: none)",
         ),
         "deg",
     ),
@@ -224,7 +224,7 @@ pub const PARAMS: [Param; N_PARAMS] = [
         real(
             "y2_min",
             -NO_LIMIT,
-            "Lower limit of predicted y2 over Np (<= -1e300: none)",
+            "Soft lower limit of predicted y2, samples d+1..d+Nc ahead (<= -1e300: none)",
         ),
         "deg",
     ),
@@ -232,7 +232,7 @@ pub const PARAMS: [Param; N_PARAMS] = [
         real(
             "y2_max",
             NO_LIMIT,
-            "Upper limit of predicted y2 over Np (>= 1e300: none)",
+            "Soft upper limit of predicted y2, samples d+1..d+Nc ahead (>= 1e300: none)",
         ),
         "deg",
     ),

@@ -3,7 +3,8 @@
 # (fmu-conformance/src/bin/fmu-leakcheck.rs) loads target/release/libarmplant.so and
 # libprccontroller.so, runs instantiate -> full closed loop -> FMU states -> reset ->
 # refused calls -> terminate -> free (also an instance freed in state Error), and
-# valgrind fails the run on any definitely lost byte or memory error.
+# valgrind fails the run on any definitely lost byte or memory error; then the same for a
+# generated pair run by the cosim master.
 # Usage: bash tests/valgrind.sh [steps]     (after `cargo run --release -- package`)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -50,11 +51,11 @@ FMU_LEAKCHECK_KEEP_LOADED=1 memcheck "shipped FMUs" --leak-check=full --errors-f
 echo "valgrind memcheck: no definitely lost bytes, no memory errors"
 
 # A generated FMU pair (prc-fmu generate, docs/own-plant.md): the 2x3 wide plant and its
-# controller in closed loop through the cosim master, for memory errors. Leaks are not
-# counted here: the master unloads the libraries, and a generated table (built at
-# fmi2Instantiate, kept in a static for the library's life) is then unreachable.
+# controller in closed loop through the cosim master, which unloads the libraries
+# (dlclose): the variable table a generated FMU builds at fmi2Instantiate is freed then
+# by the library's destructor (fmi2_slave::kept), so definitely lost bytes count here too.
 cargo build --release -q -p prc-fmu -p cosim --bins
 target/release/prc-fmu generate --model models/examples/wide2x3.toml --name VgWide --out "$gen" >/dev/null
-memcheck "generated VgWide pair" --errors-for-leak-kinds=none \
+memcheck "generated VgWide pair" --leak-check=full --errors-for-leak-kinds=definite \
     -- target/release/cosim run "$gen/VgWide.ssp" --stop-time 5 --plot none --out "$gen/run"
-echo "valgrind memcheck of a generated FMU pair: no memory errors"
+echo "valgrind memcheck of a generated FMU pair (unloaded by the host): no definitely lost bytes, no memory errors"

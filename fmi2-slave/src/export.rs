@@ -28,6 +28,16 @@ macro_rules! export_fmi2_cs {
             pub extern "C" fn fmi2GetVersion() -> *const c_char {
                 api::get_version()
             }
+            /// Frees what the library kept for its life ([`kept`](mod@$crate::kept)) when
+            /// the dynamic loader unloads it (`dlclose`, process exit).
+            #[cfg(target_os = "linux")]
+            #[used]
+            // SAFETY: `.fini_array` holds pointers to functions without arguments that
+            // the loader calls once at unload, after which no export is called; that is
+            // the contract of `free_at_unload`.
+            #[unsafe(link_section = ".fini_array")]
+            static __FMI2_FREE_AT_UNLOAD: unsafe extern "C" fn() = $crate::kept::free_at_unload;
+
             const _: fmi2GetTypesPlatformTYPE = fmi2GetTypesPlatform;
             const _: fmi2GetVersionTYPE = fmi2GetVersion;
 

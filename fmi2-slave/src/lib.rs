@@ -19,6 +19,7 @@ pub mod files;
 pub mod fsm;
 pub mod guid;
 pub mod html;
+pub mod kept;
 pub mod logger;
 pub mod markdown;
 pub mod resource;

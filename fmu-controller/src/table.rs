@@ -4,7 +4,7 @@
 //! from the one parameter table [`prc::params`].
 
 use fmi2_slave::{Start, Variability, Variable};
-use fmu_gen::leak;
+use fmu_gen::keep_str;
 use fmu_gen::table::Entry;
 use prc::model::TfModel;
 use prc::params::{LimitKind, PARAMS, Value, id};
@@ -93,9 +93,9 @@ fn limits(kinds: &[LimitKind], ch: usize, unit: Option<&'static str>) -> Vec<Var
         .map(|&k| {
             let unit = if k.on_output() { unit } else { None };
             param_var(
-                leak(k.name(ch)),
+                keep_str(k.name(ch)),
                 Value::Real(k.default_value()),
-                leak(k.description(ch)),
+                keep_str(k.description(ch)),
                 unit,
                 None,
             )
@@ -106,7 +106,7 @@ fn limits(kinds: &[LimitKind], ch: usize, unit: Option<&'static str>) -> Vec<Var
 /// The table of a controller with `p` outputs and `m` inputs.
 pub(crate) fn table(p: usize, m: usize, words: Words<'_>) -> Vec<Variable> {
     let unit = words.unit();
-    let real = |name: String| Variable::real(leak(name), 0);
+    let real = |name: String| Variable::real(keep_str(name), 0);
     let y = |i: usize| {
         let text = match words {
             Words::Arm => format!("Measured joint angle {i}, sampled at every controller sample"),
@@ -120,7 +120,7 @@ pub(crate) fn table(p: usize, m: usize, words: Words<'_>) -> Vec<Variable> {
                 real(format!("y{i}")).input(Start::Real(0.0), Variability::Continuous),
                 unit,
             )
-            .describe(leak(text)),
+            .describe(keep_str(text)),
         ]
     };
     let r_ext = |i: usize| {
@@ -129,7 +129,7 @@ pub(crate) fn table(p: usize, m: usize, words: Words<'_>) -> Vec<Variable> {
                 real(format!("r{i}_ext")).input(Start::Real(0.0), Variability::Continuous),
                 unit,
             )
-            .describe(leak(format!(
+            .describe(keep_str(format!(
                 "External reference {i}{} (used when reference_source = 1)",
                 words.output_name(i)
             ))),
@@ -139,7 +139,7 @@ pub(crate) fn table(p: usize, m: usize, words: Words<'_>) -> Vec<Variable> {
         vec![
             real(format!("u{j}"))
                 .output(Variability::Discrete)
-                .describe(leak(format!(
+                .describe(keep_str(format!(
                     "Control input {j}{}, u = u~ - mu^ (held until the next sample)",
                     words.input_name(j)
                 ))),
@@ -147,19 +147,19 @@ pub(crate) fn table(p: usize, m: usize, words: Words<'_>) -> Vec<Variable> {
     };
     let r = |i: usize| {
         vec![
-            with_unit(real(format!("r{i}")).output(Variability::Discrete), unit).describe(leak(
-                format!(
+            with_unit(real(format!("r{i}")).output(Variability::Discrete), unit).describe(
+                keep_str(format!(
                     "Reference {i}{} in use at this communication point",
                     words.output_name(i)
-                ),
-            )),
+                )),
+            ),
         ]
     };
     let mu = |j: usize| {
         vec![
             real(format!("mu{j}"))
                 .output(Variability::Discrete)
-                .describe(leak(format!(
+                .describe(keep_str(format!(
                     "Estimated periodic input disturbance {j}{}, mu^ = Cd xi^",
                     words.input_name(j)
                 ))),
@@ -232,7 +232,7 @@ pub(crate) fn table(p: usize, m: usize, words: Words<'_>) -> Vec<Variable> {
         one(Variable::integer("reference_source", 0)
             .parameter(Start::Integer(source_start))
             .range(0.0, 1.0)
-            .describe(leak(source_text))),
+            .describe(keep_str(source_text))),
         one(param(id::START_AT_REST, None)),
         Entry::PerChannel {
             count: m,
@@ -250,8 +250,8 @@ pub(crate) fn table(p: usize, m: usize, words: Words<'_>) -> Vec<Variable> {
         one(param(id::OBSERVER_WEIGHTING, None)),
         one(param(id::WEIGHT_EXPONENT, None)),
         one(Variable::string("model_file", 0)
-            .parameter(Start::String(leak(model_start.to_string())))
-            .describe(leak(model_text))),
+            .parameter(Start::String(keep_str(model_start.to_string())))
+            .describe(keep_str(model_text))),
         one(Variable::integer("n_states", 0)
             .calculated_parameter()
             .describe("Dimension of the augmented observer state z = [xm; xi]")),

@@ -24,7 +24,7 @@ use fmi2_slave::ModelInfo;
 /// one table: a host that extracts two different generated FMUs gets two copies of the
 /// binary (their file names are their modelIdentifiers), so a second, different choice
 /// in one process is refused rather than silently mixed.
-pub struct Chosen(OnceLock<(String, &'static ModelInfo)>);
+pub struct Chosen(OnceLock<(&'static str, &'static ModelInfo)>);
 
 impl Chosen {
     /// Nothing chosen yet.
@@ -34,7 +34,7 @@ impl Chosen {
 
     /// The chosen description, or `shipped()` (kept from then on) if none was chosen.
     pub fn get(&self, shipped: fn() -> &'static ModelInfo) -> &'static ModelInfo {
-        self.0.get_or_init(|| (String::new(), shipped())).1
+        self.0.get_or_init(|| ("", shipped())).1
     }
 
     /// Serve the table `build()` makes from now on; `key` identifies what it is built
@@ -50,10 +50,10 @@ impl Chosen {
             let info = build()?;
             // A race with another thread's first instantiation: whichever won is checked
             // below like any earlier choice.
-            let _ = self.0.set((key.to_string(), info));
+            let _ = self.0.set((keep_str(key.to_string()), info));
         }
         let (current, info) = self.0.get().expect("set above");
-        if current == key {
+        if *current == key {
             Ok(())
         } else {
             Err(format!(
@@ -70,8 +70,6 @@ impl Default for Chosen {
     }
 }
 
-/// A `String` made `'static` for a variable table built at run time (built once per
-/// library and kept for its life, as the shipped tables are).
-pub fn leak(s: String) -> &'static str {
-    Box::leak(s.into_boxed_str())
-}
+/// Run-time parts of a variable table (built once per library and kept for its life, as
+/// the shipped tables are), freed when the library is unloaded.
+pub use fmi2_slave::kept::{keep, keep_str, keep_vec};

@@ -96,14 +96,14 @@ mod tests {
     fn table(p: usize, m: usize) -> Vec<String> {
         let y = |ch: usize| {
             vec![
-                Variable::real(crate::leak(format!("y{ch}")), 0)
+                Variable::real(crate::keep_str(format!("y{ch}")), 0)
                     .input(Start::Real(0.0), Variability::Continuous),
             ]
         };
         let u = |ch: usize| {
             vec![
-                Variable::real(crate::leak(format!("u{ch}")), 0).output(Variability::Discrete),
-                Variable::real(crate::leak(format!("mu{ch}")), 0).output(Variability::Discrete),
+                Variable::real(crate::keep_str(format!("u{ch}")), 0).output(Variability::Discrete),
+                Variable::real(crate::keep_str(format!("mu{ch}")), 0).output(Variability::Discrete),
             ]
         };
         let t = build(&[

@@ -1,10 +1,13 @@
 //! Drive the packaged FMU binaries exactly as a host does.
 //!
-//! The suites of this crate (`tests/`) load `target/release/libarmplant.so` and
-//! `target/release/libprccontroller.so` through [`fmi2_testkit::Fmi2Library`] and read the
-//! GUID and the variable table from the committed `modelDescription/<id>.xml` (identical
-//! to the packaged one, checked by the FMU crates' tests), never from Rust constants: what
-//! is tested is the binary as a host sees it.
+//! The suites of this crate (`tests/`) take the FMU under test as an [`Fmu`]: the shipped
+//! `target/release/libarmplant.so` and `target/release/libprccontroller.so` with the
+//! committed `modelDescription/<id>.xml` (identical to the packaged one, checked by the
+//! FMU crates' tests), or an FMU archive unpacked into a folder ([`Fmu::from_archive`]:
+//! its own modelDescription.xml and binary, its `resources/` URI passed at every
+//! instantiation), such as a pair `prc-fmu generate` writes ([`Pair`]). The GUID and the
+//! variable table come from the modelDescription through fmi2-host's one reader, never
+//! from Rust constants: what is tested is the binary as a host sees it.
 //!
 //! [`Instance`] wraps one `fmi2Component` with its own [`Recorder`] (a real variadic C
 //! logger) and thin, status-returning wrappers of every call; [`closed_loop`] runs the
@@ -18,7 +21,9 @@ use std::ptr;
 pub use fmi2_testkit::*;
 
 pub mod fsm;
+pub mod pair;
 pub use fsm::{F, St};
+pub use pair::Pair;
 
 /// `fmi2OK`.
 pub const OK: fmi2Status = fmi2Status::fmi2OK;
@@ -201,13 +206,19 @@ impl ModelDescription {
 
 /// A loaded FMU binary with its model description.
 pub struct Fmu {
-    /// Which FMU.
+    /// Which of the two kinds (plant or controller) it is.
     pub which: Which,
     /// Every export.
     pub lib: Fmi2Library,
-    /// The committed modelDescription.xml.
+    /// Its modelDescription.xml.
     pub md: ModelDescription,
     guid: CString,
+    /// The `file://` URI of its `resources/` (an unpacked archive), passed at every
+    /// instantiation that does not name other resources.
+    resources: Option<String>,
+    /// The folder the archive was unpacked into; declared after `lib` so that the
+    /// library is unloaded before the folder is removed.
+    _unpacked: Option<Unpacked>,
 }
 
 impl Fmu {
@@ -225,7 +236,63 @@ impl Fmu {
             lib,
             md,
             guid,
+            resources: None,
+            _unpacked: None,
         }
+    }
+
+    /// Unpack the FMU archive `fmu` (of kind `w`) into a folder of its own and load it:
+    /// its modelDescription.xml, `binaries/linux64/<modelIdentifier>.so` and the URI of
+    /// its `resources/`, passed at instantiation.
+    pub fn from_archive(w: Which, fmu: &Path) -> Fmu {
+        let unpacked = Unpacked::of(fmu);
+        let md_path = unpacked.dir.join("modelDescription.xml");
+        let xml = std::fs::read_to_string(&md_path)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", md_path.display()));
+        let md = ModelDescription::parse(&xml)
+            .unwrap_or_else(|e| panic!("cannot parse {}: {e}", md_path.display()));
+        let so = unpacked
+            .dir
+            .join("binaries/linux64")
+            .join(format!("{}.so", md.model_identifier));
+        let lib = Fmi2Library::load(&so).unwrap_or_else(|e| panic!("{}: {e}", so.display()));
+        let guid = CString::new(md.guid.clone()).expect("GUID without NUL");
+        Fmu {
+            which: w,
+            lib,
+            md,
+            guid,
+            resources: Some(unpacked.resources_uri()),
+            _unpacked: Some(unpacked),
+        }
+    }
+
+    /// The modelIdentifier.
+    pub fn id(&self) -> &str {
+        &self.md.model_identifier
+    }
+
+    /// Whether it is a shipped binary (loaded without resources).
+    pub fn is_shipped(&self) -> bool {
+        self.resources.is_none()
+    }
+
+    /// The URI of its own resources (`None` for a shipped binary).
+    pub fn resources(&self) -> Option<&str> {
+        self.resources.as_deref()
+    }
+
+    /// The number of channels `prefix1`, `prefix2`, … in its table (`y`: the outputs of
+    /// a plant, the measurement inputs of a controller; `u`: the plant's inputs).
+    pub fn channels(&self, prefix: &str) -> usize {
+        (1..)
+            .take_while(|k| {
+                self.md
+                    .variables
+                    .iter()
+                    .any(|v| v.name == format!("{prefix}{k}"))
+            })
+            .count()
     }
 
     /// The GUID as a C string.
@@ -234,7 +301,7 @@ impl Fmu {
     }
 
     /// `fmi2Instantiate` (co-simulation, logging off) with a fresh recorder; `None` if it
-    /// returned NULL.
+    /// returned NULL. `resources` `None`: the FMU's own ([`Fmu::resources`]).
     pub fn instantiate(&self, name: &str, resources: Option<&str>) -> Option<Instance<'_>> {
         self.instantiate_with(name, resources, false)
     }
@@ -249,7 +316,9 @@ impl Fmu {
         let rec = Recorder::new();
         let cb = rec.callbacks();
         let name_c = CString::new(name).expect("name without NUL");
-        let res_c = resources.map(|r| CString::new(r).expect("URI without NUL"));
+        let res_c = resources
+            .or(self.resources())
+            .map(|r| CString::new(r).expect("URI without NUL"));
         // SAFETY: valid strings and callbacks for the duration of the call; the recorder
         // outlives the instance (both live in the returned `Instance`, freed in Drop
         // before the recorder).
@@ -275,7 +344,7 @@ impl Fmu {
     /// Instantiate or panic with the log.
     pub fn new_instance(&self, name: &str) -> Instance<'_> {
         self.instantiate(name, None)
-            .unwrap_or_else(|| panic!("fmi2Instantiate of {} returned NULL", self.which.id()))
+            .unwrap_or_else(|| panic!("fmi2Instantiate of {} returned NULL", self.id()))
     }
 }
 
@@ -575,11 +644,23 @@ pub fn bits(xs: &[f64]) -> Vec<u64> {
     xs.iter().map(|x| x.to_bits()).collect()
 }
 
-/// Signals of one closed-loop sample: plant y1, y2 and controller u1, u2, mu1, mu2.
+/// Signals of one closed-loop sample of the arm: plant y1, y2 and controller u1, u2,
+/// mu1, mu2 ([`loop_signals`] of a 2×2 pair).
 pub const LOOP_SIGNALS: usize = 6;
 
+/// Signals of one closed-loop sample of a plant with p outputs and m inputs: plant
+/// y1…yp, controller u1…um, mu1…mum.
+pub fn loop_signals(plant: &Fmu) -> usize {
+    plant.channels("y") + 2 * plant.channels("u")
+}
+
+/// The value references of `prefix1…prefixN`.
+fn vrs(md: &ModelDescription, prefix: &str, n: usize) -> Vec<u32> {
+    (1..=n).map(|k| md.vr(&format!("{prefix}{k}"))).collect()
+}
+
 /// Run the plant and the controller in a Jacobi loop for `n` steps of `h` from `t0`
-/// (both already initialized and at `t0`); returns [`LOOP_SIGNALS`] values per step.
+/// (both already initialized and at `t0`); returns [`loop_signals`] values per step.
 pub fn closed_loop(
     plant: &Instance<'_>,
     ctrl: &Instance<'_>,
@@ -587,13 +668,15 @@ pub fn closed_loop(
     n: usize,
     h: f64,
 ) -> Result<Vec<f64>, String> {
+    let (p, m) = (plant.fmu.channels("y"), plant.fmu.channels("u"));
     let pm = &plant.fmu.md;
     let cm = &ctrl.fmu.md;
-    let py = [pm.vr("y1"), pm.vr("y2")];
-    let pu = [pm.vr("u1"), pm.vr("u2")];
-    let cy = [cm.vr("y1"), cm.vr("y2")];
-    let cout = [cm.vr("u1"), cm.vr("u2"), cm.vr("mu1"), cm.vr("mu2")];
-    let mut out = Vec::with_capacity(n * LOOP_SIGNALS);
+    let py = vrs(pm, "y", p);
+    let pu = vrs(pm, "u", m);
+    let cy = vrs(cm, "y", p);
+    let mut cout = vrs(cm, "u", m);
+    cout.extend(vrs(cm, "mu", m));
+    let mut out = Vec::with_capacity(n * (p + 2 * m));
     for k in 0..n {
         let t = t0 + k as f64 * h;
         let (s1, y) = plant.get_real(&py);
@@ -608,7 +691,7 @@ pub fn closed_loop(
         out.extend_from_slice(&y);
         out.extend_from_slice(&u);
         let s1 = ctrl.set_real(&cy, &y);
-        let s2 = plant.set_real(&pu, &u[..2]);
+        let s2 = plant.set_real(&pu, &u[..m]);
         if s1 != OK || s2 != OK {
             return Err(format!("set at step {k}: {s1:?} {s2:?}"));
         }
@@ -647,14 +730,18 @@ pub struct Unpacked {
 impl Unpacked {
     /// Unpack `target/fmu/<id>.fmu`.
     pub fn new(w: Which) -> Unpacked {
+        Unpacked::of(&fmu_path(w))
+    }
+
+    /// Unpack the archive `path` into a fresh temporary folder.
+    pub fn of(path: &Path) -> Unpacked {
         use std::sync::atomic::{AtomicUsize, Ordering};
         static N: AtomicUsize = AtomicUsize::new(0);
-        let path = fmu_path(w);
-        let file = std::fs::File::open(&path)
+        let file = std::fs::File::open(path)
             .unwrap_or_else(|e| panic!("cannot open {}: {e} ({HINT})", path.display()));
+        let stem = path.file_stem().unwrap_or_default().to_string_lossy();
         let dir = std::env::temp_dir().join(format!(
-            "prc-fmu-conformance {}-{}-{}",
-            w.id(),
+            "prc-fmu-conformance {stem}-{}-{}",
             std::process::id(),
             N.fetch_add(1, Ordering::Relaxed)
         ));

@@ -1,6 +1,8 @@
 //! 16 instances of each FMU (16 closed loops with distinct parameters) stepped in 8
 //! threads give bit-for-bit the results of the same loops run one after another: no
 //! shared mutable state between instances (noise generators, caches, solvers, loggers).
+//! On the shipped pair and on generated pairs ([`Pair`]), whose libraries also choose
+//! their variable table at the first instantiation.
 
 use std::thread;
 
@@ -54,18 +56,25 @@ fn sequential(plant: &Fmu, ctrl: &Fmu) -> Vec<Vec<u64>> {
 
 #[test]
 fn sixteen_loops_stepped_in_eight_threads_equal_the_sequential_run() {
-    let plant = Fmu::load(Which::Plant);
-    let ctrl = Fmu::load(Which::Controller);
+    for pair in Pair::ALL {
+        threads_equal_the_sequential_run(pair);
+    }
+}
+
+fn threads_equal_the_sequential_run(pair: Pair) {
+    let (plant, ctrl) = pair.load();
+    let (sig, ny) = (loop_signals(&plant), plant.channels("y"));
     let reference = sequential(&plant, &ctrl);
     for (i, r) in reference.iter().enumerate() {
-        assert_eq!(r.len(), STEPS * LOOP_SIGNALS, "loop {i}");
+        assert_eq!(r.len(), STEPS * sig, "{pair:?} loop {i}");
         let y_max = r
-            .chunks(LOOP_SIGNALS)
-            .map(|s| f64::from_bits(s[0]).abs().max(f64::from_bits(s[1]).abs()))
+            .chunks(sig)
+            .flat_map(|s| &s[..ny])
+            .map(|&y| f64::from_bits(y).abs())
             .fold(0.0, f64::max);
         assert!(
             y_max < 200.0,
-            "loop {i} is a sane closed loop (max |y| = {y_max})"
+            "{pair:?} loop {i} is a sane closed loop (max |y| = {y_max})"
         );
     }
     assert!(
@@ -98,7 +107,7 @@ fn sixteen_loops_stepped_in_eight_threads_equal_the_sequential_run() {
     for i in 0..LOOPS {
         assert!(
             results[i] == reference[i],
-            "loop {i} stepped in a thread differs from the sequential run"
+            "{pair:?} loop {i} stepped in a thread differs from the sequential run"
         );
     }
     drop(loops);
@@ -131,7 +140,7 @@ fn sixteen_loops_stepped_in_eight_threads_equal_the_sequential_run() {
     for (i, trace) in results {
         assert!(
             trace == reference[i],
-            "loop {i} created in a thread differs from the sequential run"
+            "{pair:?} loop {i} created in a thread differs from the sequential run"
         );
     }
 }

@@ -1,6 +1,7 @@
-//! FMU state on the packaged binaries: get/set and serialize/deserialize at random points
-//! of a constrained closed loop reproduce the continuation bit for bit, in the same and in
-//! other instances, and a state of another layout version is refused naming the versions.
+//! FMU state on the packaged binaries and on generated pairs ([`Pair`]): get/set and
+//! serialize/deserialize at random points of a constrained closed loop reproduce the
+//! continuation bit for bit, in the same and in other instances, and a state of another
+//! layout version is refused naming the versions.
 
 use std::ptr;
 
@@ -11,11 +12,11 @@ const STEPS: usize = 600;
 
 /// Plant with gain mismatch and noise (a generator in the state; any dead time
 /// destabilizes this loop, the delay line is covered open loop below), controller with
-/// the given amplitude limits.
+/// the given amplitude limits (`u<j>_min`, `u<j>_max` per input j).
 fn setup<'a>(
     plant: &'a Fmu,
     ctrl: &'a Fmu,
-    limits: Option<[f64; 4]>,
+    limits: Option<&[f64]>,
 ) -> (Instance<'a>, Instance<'a>) {
     let p = plant.new_instance("plant");
     let c = ctrl.new_instance("ctrl");
@@ -25,24 +26,28 @@ fn setup<'a>(
     (p, c)
 }
 
-fn configure(p: &Instance<'_>, c: &Instance<'_>, limits: Option<[f64; 4]>) {
+fn configure(p: &Instance<'_>, c: &Instance<'_>, limits: Option<&[f64]>) {
     p.set_r("noise_std", 0.02);
     p.set_r("gain1", 1.05);
-    if let Some([u1_min, u1_max, u2_min, u2_max]) = limits {
-        c.set_r("u1_min", u1_min);
-        c.set_r("u1_max", u1_max);
-        c.set_r("u2_min", u2_min);
-        c.set_r("u2_max", u2_max);
+    for (j, lim) in limits.unwrap_or_default().chunks(2).enumerate() {
+        c.set_r(&format!("u{}_min", j + 1), lim[0]);
+        c.set_r(&format!("u{}_max", j + 1), lim[1]);
     }
 }
 
-/// Amplitude limits at 80 % of the unconstrained excursion of u around its midpoint.
-fn limits(plant: &Fmu, ctrl: &Fmu) -> [f64; 4] {
+/// Amplitude limits at 60 % of the unconstrained excursion of each u around its
+/// midpoint: `[u1_min, u1_max, u2_min, …]` (at 80 % the fast channels of the 3×3 plant
+/// leave the bound after the first transient and the QP hardly runs).
+fn limits(plant: &Fmu, ctrl: &Fmu) -> Vec<f64> {
     let (p, c) = setup(plant, ctrl, None);
     let trace = closed_loop(&p, &c, 0.0, STEPS, H).unwrap();
-    let mut out = [0.0; 4];
-    for j in 0..2 {
-        let u: Vec<f64> = trace.chunks(LOOP_SIGNALS).map(|s| s[2 + j]).collect();
+    let (ny, nu) = (plant.channels("y"), plant.channels("u"));
+    let mut out = vec![0.0; 2 * nu];
+    for j in 0..nu {
+        let u: Vec<f64> = trace
+            .chunks(loop_signals(plant))
+            .map(|s| s[ny + j])
+            .collect();
         let (lo, hi) = u
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
@@ -50,8 +55,8 @@ fn limits(plant: &Fmu, ctrl: &Fmu) -> [f64; 4] {
             });
         let (mid, half) = ((hi + lo) / 2.0, (hi - lo) / 2.0);
         assert!(half > 1e-3, "u{} hardly moves", j + 1);
-        out[2 * j] = mid - 0.8 * half;
-        out[2 * j + 1] = mid + 0.8 * half;
+        out[2 * j] = mid - 0.6 * half;
+        out[2 * j + 1] = mid + 0.6 * half;
     }
     out
 }
@@ -66,15 +71,22 @@ fn transfer(inst: &Instance<'_>, state: fmi2FMUstate, into: &Instance<'_>) -> fm
 
 #[test]
 fn get_set_and_serialize_at_random_points_reproduce_the_continuation() {
-    let plant = Fmu::load(Which::Plant);
-    let ctrl = Fmu::load(Which::Controller);
+    for pair in Pair::ALL {
+        random_points_reproduce_the_continuation(pair);
+    }
+}
+
+fn random_points_reproduce_the_continuation(pair: Pair) {
+    let (plant, ctrl) = pair.load();
     let lim = limits(&plant, &ctrl);
-    let (p, c) = setup(&plant, &ctrl, Some(lim));
+    let lim = Some(lim.as_slice());
+    let sig = loop_signals(&plant);
+    let (p, c) = setup(&plant, &ctrl, lim);
     let reference = closed_loop(&p, &c, 0.0, STEPS, H).unwrap();
     drop((p, c));
 
     // The QP is active in this run.
-    let (p, c) = setup(&plant, &ctrl, Some(lim));
+    let (p, c) = setup(&plant, &ctrl, lim);
     let qp = ctrl.md.vr("qp_status");
     let mut solved = 0;
     for k in 0..STEPS {
@@ -85,7 +97,8 @@ fn get_set_and_serialize_at_random_points_reproduce_the_continuation() {
     }
     assert!(
         solved > STEPS / 20,
-        "the limits bind ({solved} of {STEPS} moves solved the QP)"
+        "{}: the limits bind ({solved} of {STEPS} moves solved the QP)",
+        pair.name()
     );
     drop((p, c));
 
@@ -93,15 +106,15 @@ fn get_set_and_serialize_at_random_points_reproduce_the_continuation() {
     for round in 0..6 {
         let k = 1 + rng.below(STEPS as u64 - 50) as usize;
         let t = k as f64 * H;
-        let tail = bits(&reference[k * LOOP_SIGNALS..]);
-        let (p, c) = setup(&plant, &ctrl, Some(lim));
+        let tail = bits(&reference[k * sig..]);
+        let (p, c) = setup(&plant, &ctrl, lim);
         closed_loop(&p, &c, 0.0, k, H).unwrap();
         let mut sp = p.new_state();
         let mut sc = c.new_state();
         let first = bits(&closed_loop(&p, &c, t, STEPS - k, H).unwrap());
         assert!(
             first == tail,
-            "round {round}: a run with a state taken differs"
+            "{pair:?} round {round}: a run with a state taken differs"
         );
 
         // Restore in place and run again.
@@ -110,7 +123,7 @@ fn get_set_and_serialize_at_random_points_reproduce_the_continuation() {
         let again = bits(&closed_loop(&p, &c, t, STEPS - k, H).unwrap());
         assert!(
             again == tail,
-            "round {round} (k = {k}): set FMU state, continuation differs"
+            "{pair:?} round {round} (k = {k}): set FMU state, continuation differs"
         );
 
         // Serialize, deserialize in the same instances.
@@ -121,7 +134,7 @@ fn get_set_and_serialize_at_random_points_reproduce_the_continuation() {
         let ser = bits(&closed_loop(&p, &c, t, STEPS - k, H).unwrap());
         assert!(
             ser == tail,
-            "round {round} (k = {k}): deserialized state, continuation differs"
+            "{pair:?} round {round} (k = {k}): deserialized state, continuation differs"
         );
 
         // Into other, freshly instantiated instances (default parameters: the state
@@ -132,7 +145,7 @@ fn get_set_and_serialize_at_random_points_reproduce_the_continuation() {
         let other = bits(&closed_loop(&p2, &c2, t, STEPS - k, H).unwrap());
         assert!(
             other == tail,
-            "round {round}: state set into another instance differs"
+            "{pair:?} round {round}: state set into another instance differs"
         );
         let (p3, c3) = (plant.new_instance("p3"), ctrl.new_instance("c3"));
         let mut ep = transfer(&p, sp, &p3);
@@ -142,7 +155,7 @@ fn get_set_and_serialize_at_random_points_reproduce_the_continuation() {
         let other = bits(&closed_loop(&p3, &c3, t, STEPS - k, H).unwrap());
         assert!(
             other == tail,
-            "round {round}: deserialized into another instance differs"
+            "{pair:?} round {round}: deserialized into another instance differs"
         );
 
         for (inst, s) in [
@@ -188,8 +201,17 @@ fn patch(bytes: &[u8], at: usize, value: u32) -> Vec<u8> {
 
 #[test]
 fn states_of_another_layout_version_are_refused_naming_the_versions() {
-    for w in Which::ALL {
-        let fmu = Fmu::load(w);
+    for pair in Pair::ALL {
+        let (plant, ctrl) = pair.load();
+        for fmu in [&plant, &ctrl] {
+            state_versions_are_checked(fmu);
+        }
+    }
+}
+
+fn state_versions_are_checked(fmu: &Fmu) {
+    let w = fmu.id();
+    {
         let inst = fmu.new_instance("v");
         inst.init(0.0, None).unwrap();
         assert_eq!(inst.step(0.0, H), OK);
@@ -210,13 +232,12 @@ fn states_of_another_layout_version_are_refused_naming_the_versions() {
         assert_eq!(st, ERR);
         assert!(none.is_null());
         let want = format!(
-            "FMU state has {} state layout version {}; this build reads version {version}",
-            w.id(),
+            "FMU state has {w} state layout version {}; this build reads version {version}",
             version + 1
         );
         assert!(
             inst.logged(&want),
-            "{w:?}: wanted '{want}' in {}",
+            "{w}: wanted '{want}' in {}",
             inst.dump()
         );
 
@@ -229,7 +250,7 @@ fn states_of_another_layout_version_are_refused_naming_the_versions() {
         );
         assert!(
             inst.logged(&want),
-            "{w:?}: wanted '{want}' in {}",
+            "{w}: wanted '{want}' in {}",
             inst.dump()
         );
 
@@ -240,9 +261,15 @@ fn states_of_another_layout_version_are_refused_naming_the_versions() {
     }
 }
 
+/// Written for the arm-sized plant (two inputs and outputs, `u1_sat`).
 #[test]
 fn plant_with_dead_time_and_mixed_steps_continues_bit_for_bit() {
-    let plant = Fmu::load(Which::Plant);
+    for pair in Pair::ARM_SIZED {
+        dead_time_continues_bit_for_bit(&pair.load().0);
+    }
+}
+
+fn dead_time_continues_bit_for_bit(plant: &Fmu) {
     let md = &plant.md;
     let inputs = [md.vr("u1"), md.vr("u2"), md.vr("d1")];
     let outputs = [md.vr("y1"), md.vr("y2")];

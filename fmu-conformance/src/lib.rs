@@ -282,6 +282,16 @@ impl Fmu {
         self.resources.as_deref()
     }
 
+    /// The folder of its own resources (`None` for a shipped binary).
+    pub fn resources_dir(&self) -> Option<PathBuf> {
+        self._unpacked.as_ref().map(|u| u.dir.join("resources"))
+    }
+
+    /// `fmi2Instantiate` with NULL resources even for an FMU that has its own.
+    pub fn instantiate_without_resources(&self, name: &str) -> Option<Instance<'_>> {
+        self.instantiate_raw(name, None, false)
+    }
+
     /// The number of channels `prefix1`, `prefix2`, … in its table (`y`: the outputs of
     /// a plant, the measurement inputs of a controller; `u`: the plant's inputs).
     pub fn channels(&self, prefix: &str) -> usize {
@@ -313,12 +323,20 @@ impl Fmu {
         resources: Option<&str>,
         logging_on: bool,
     ) -> Option<Instance<'_>> {
+        self.instantiate_raw(name, resources.or(self.resources()), logging_on)
+    }
+
+    /// `fmi2Instantiate` with exactly these resources (`None`: NULL).
+    fn instantiate_raw(
+        &self,
+        name: &str,
+        resources: Option<&str>,
+        logging_on: bool,
+    ) -> Option<Instance<'_>> {
         let rec = Recorder::new();
         let cb = rec.callbacks();
         let name_c = CString::new(name).expect("name without NUL");
-        let res_c = resources
-            .or(self.resources())
-            .map(|r| CString::new(r).expect("URI without NUL"));
+        let res_c = resources.map(|r| CString::new(r).expect("URI without NUL"));
         // SAFETY: valid strings and callbacks for the duration of the call; the recorder
         // outlives the instance (both live in the returned `Instance`, freed in Drop
         // before the recorder).

@@ -2,6 +2,12 @@
 //! way a careless or hostile host would, and checks the returned status, the logged
 //! reason and that the process (and the instance, where it should) survives.
 //!
+//! The table runs on every [`Pair`]: the shipped binaries and generated pairs (the arm's
+//! tables under new names, and a 3×3 plant); the case names say the kind (ArmPlant:
+//! plant, PrcController: controller). A generated FMU gets its resources at every
+//! instantiation; the cases about resources say where it must differ (it refuses to
+//! instantiate without them).
+//!
 //! The "illegal in this state" cases are generated from the FMI 2.0 co-simulation
 //! calling-sequence table of `fmu_conformance::fsm` (FMI 2.0.4 §4.2.4, written out
 //! independently of `fmi2-slave/src/fsm.rs`).
@@ -206,6 +212,20 @@ unsafe fn raw_get_set(
             }
             (true, Ty::Boolean) => (lib.fmi2SetBoolean)(c, vr, nvr, or_null(n, i.as_mut_ptr())),
             (true, Ty::String) => (lib.fmi2SetString)(c, vr, nvr, or_null(n, s.as_mut_ptr())),
+        }
+    }
+}
+
+/// The resources to instantiate `fmu` (of kind `w`) with, as (guard, folder, URI): its
+/// own (an unpacked archive), else the shipped package unpacked now (the guard keeps it).
+fn resources(fmu: &Fmu, w: Which) -> (Option<Unpacked>, std::path::PathBuf, String) {
+    match (fmu.resources_dir(), fmu.resources()) {
+        (Some(dir), Some(uri)) => (None, dir, uri.to_string()),
+        _ => {
+            let unpacked = Unpacked::new(w);
+            let dir = unpacked.dir.join("resources");
+            let uri = unpacked.resources_uri();
+            (Some(unpacked), dir, uri)
         }
     }
 }
@@ -479,6 +499,9 @@ fn cases() -> Vec<Case> {
                         1 => &no_logger,
                         _ => &cb,
                     };
+                    // A generated FMU chooses its table from its resources before the
+                    // checks under test, so it gets them (NULL for a shipped binary).
+                    let res_c = fmu.resources().map(|r| CString::new(r).unwrap());
                     // SAFETY: NULL or valid pointers.
                     let c = unsafe {
                         (fmu.lib.fmi2Instantiate)(
@@ -491,7 +514,7 @@ fn cases() -> Vec<Case> {
                                     b"<OTHER>" => ctx.fmu(other_of(w)).guid().as_ptr(),
                                     _ => g.as_ptr(),
                                 }),
-                            ptr::null(),
+                            res_c.as_ref().map_or(ptr::null(), |r| r.as_ptr()),
                             cbp,
                             FMI2_FALSE,
                             FMI2_FALSE,
@@ -594,7 +617,9 @@ fn cases() -> Vec<Case> {
             add(name, run);
         }
         add(
-            format!("{id}: fmi2Instantiate with NULL resources and NULL memory callbacks works"),
+            format!(
+                "{id}: fmi2Instantiate with its resources (NULL for a shipped binary) and NULL memory callbacks works"
+            ),
             Box::new(move |ctx| {
                 let inst = drive(ctx.fmu(w), St::StepComplete)?;
                 ensure!(inst.rec.records().is_empty(), "{}", inst.dump());
@@ -605,6 +630,15 @@ fn cases() -> Vec<Case> {
             format!("{id}: resources of the unpacked FMU give the same run as NULL resources"),
             Box::new(move |ctx| {
                 let fmu = ctx.fmu(w);
+                if !fmu.is_shipped() {
+                    // A generated FMU's table comes from its resources: without them
+                    // (here: after they were given once) it refuses to instantiate.
+                    ensure!(
+                        fmu.instantiate_without_resources("nores").is_none(),
+                        "a generated FMU instantiated without its resources"
+                    );
+                    return Ok(());
+                }
                 let unpacked = Unpacked::new(w);
                 let with = fmu
                     .instantiate("res", Some(&unpacked.resources_uri()))
@@ -626,7 +660,13 @@ fn cases() -> Vec<Case> {
                     "file:///nonexistent%20dir/resources",
                     "file:///a%zz",
                 ] {
-                    let Some(inst) = fmu.instantiate("res", Some(uri)) else {
+                    let inst = fmu.instantiate("res", Some(uri));
+                    if !fmu.is_shipped() {
+                        // A generated FMU needs its resources to know its table.
+                        ensure!(inst.is_none(), "{uri}: a generated FMU instantiated");
+                        continue;
+                    }
+                    let Some(inst) = inst else {
                         return Err(format!("{uri}: instantiate returned NULL"));
                     };
                     let st = inst.init(0.0, None);
@@ -1178,7 +1218,11 @@ fn cases() -> Vec<Case> {
                     // Still the default model file: initialization works.
                     inst.init(0.0, None)?;
                     let (s, v) = inst.get_string(&[vr]);
-                    ensure!(s == OK && v[0] == "arm.toml", "model_file = {v:?}");
+                    let default = fmu.md.var("model_file").start.clone();
+                    ensure!(
+                        s == OK && Some(&v[0]) == default.as_ref(),
+                        "model_file = {v:?}, start {default:?}"
+                    );
                 }
                 Ok(())
             }),
@@ -1189,11 +1233,8 @@ fn cases() -> Vec<Case> {
                     "{id}: a model_file that is not in resources/ fails initialization with a message"
                 ),
                 Box::new(move |ctx| {
-                    let unpacked = Unpacked::new(w);
-                    let inst = ctx
-                        .fmu(w)
-                        .instantiate("mf", Some(&unpacked.resources_uri()))
-                        .ok_or("NULL")?;
+                    let (_unpacked, _, uri) = resources(ctx.fmu(w), w);
+                    let inst = ctx.fmu(w).instantiate("mf", Some(&uri)).ok_or("NULL")?;
                     ensure!(
                         inst.set("model_file", Value::String("missing.toml".into())) == OK,
                         "{}",
@@ -1210,13 +1251,12 @@ fn cases() -> Vec<Case> {
                     "{id}: a model_file that leads out of resources/ (.., absolute, a folder, a link) is refused without reading or quoting the file"
                 ),
                 Box::new(move |ctx| {
-                    let unpacked = Unpacked::new(w);
+                    let (_unpacked, res, uri) = resources(ctx.fmu(w), w);
                     // A symbolic link in resources/ that points at a file outside it.
                     let outside = std::env::temp_dir()
                         .join(format!("prc-secret-{}.toml", std::process::id()));
                     std::fs::write(&outside, "root:x:0:0:root:/root:/bin/bash\n")
                         .map_err(|e| e.to_string())?;
-                    let res = unpacked.dir.join("resources");
                     let _ = std::fs::remove_file(res.join("link.toml"));
                     std::os::unix::fs::symlink(&outside, res.join("link.toml"))
                         .map_err(|e| e.to_string())?;
@@ -1228,10 +1268,7 @@ fn cases() -> Vec<Case> {
                         "sub/arm.toml",
                         "link.toml",
                     ] {
-                        let inst = ctx
-                            .fmu(w)
-                            .instantiate("mf", Some(&unpacked.resources_uri()))
-                            .ok_or("NULL")?;
+                        let inst = ctx.fmu(w).instantiate("mf", Some(&uri)).ok_or("NULL")?;
                         ensure!(
                             inst.set("model_file", Value::String(name.into())) == OK,
                             "{}",
@@ -1400,7 +1437,7 @@ fn cases() -> Vec<Case> {
                 let (st, s) = inst.deserialize(&bytes);
                 ensure!(st == ERR && s.is_null(), "accepted: {st:?}");
                 ensure!(
-                    inst.logged(&format!("saved by model '{}'", other.id())),
+                    inst.logged(&format!("saved by model '{}'", ctx.fmu(other).id())),
                     "{}",
                     inst.dump()
                 );
@@ -1606,32 +1643,34 @@ fn full_run_from(inst: &Instance<'_>, t0: f64, n: usize) -> Result<(), String> {
 fn main() {
     // A failing case panics inside catch_unwind; keep the default hook quiet about it.
     std::panic::set_hook(Box::new(|_| {}));
-    let ctx = Ctx {
-        plant: Fmu::load(Which::Plant),
-        ctrl: Fmu::load(Which::Controller),
-    };
     let cases = cases();
     let started = Instant::now();
     let mut failed = Vec::new();
-    for case in &cases {
-        let result = catch_unwind(AssertUnwindSafe(|| (case.run)(&ctx))).unwrap_or_else(|p| {
-            Err(format!(
-                "panicked: {}",
-                p.downcast_ref::<String>()
-                    .cloned()
-                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                    .unwrap_or_default()
-            ))
-        });
-        if let Err(e) = result {
-            let e: String = e.chars().take(2000).collect();
-            println!("FAILED {}: {e}", case.name);
-            failed.push(case.name.clone());
+    let mut n = 0;
+    for pair in Pair::ALL {
+        let (plant, ctrl) = pair.load();
+        let ctx = Ctx { plant, ctrl };
+        for case in &cases {
+            n += 1;
+            let result = catch_unwind(AssertUnwindSafe(|| (case.run)(&ctx))).unwrap_or_else(|p| {
+                Err(format!(
+                    "panicked: {}",
+                    p.downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_default()
+                ))
+            });
+            if let Err(e) = result {
+                let e: String = e.chars().take(2000).collect();
+                println!("FAILED [{}] {}: {e}", pair.name(), case.name);
+                failed.push(case.name.clone());
+            }
         }
     }
-    let n = cases.len();
     println!(
-        "misuse suite (ArmPlant + PrcController binaries): {n} cases, {} passed ({:.1} s)",
+        "misuse suite (plant + controller binaries of the {} pairs: shipped, generated Arm, generated 3x3): {n} cases, {} passed ({:.1} s)",
+        Pair::ALL.len(),
         n - failed.len(),
         started.elapsed().as_secs_f64()
     );

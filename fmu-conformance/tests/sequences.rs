@@ -1,4 +1,7 @@
-//! Property testing of FMI call sequences on the packaged binaries.
+//! Property testing of FMI call sequences on the packaged binaries: the shipped pair and
+//! the generated Arm pair ([`Pair::ARM_SIZED`]). Not on pairs of other sizes: the
+//! documented parameter rules and alternatives of `sequence_rules` are the arm's (two
+//! saturations `u1_sat`, `u2_sat`, the model file `arm.toml`).
 //!
 //! proptest generates sequences of FMI calls with random arguments (valid and invalid
 //! value references, NaN / inf / huge values, random communication points and step
@@ -6,7 +9,8 @@
 //! reset, terminate, free + re-instantiate, debug logging, status queries, the
 //! unsupported functions). Each sequence runs against a reference model of the FMI 2.0
 //! co-simulation state machine and of the variable table (read from the committed
-//! modelDescription.xml), which predicts the status of every call:
+//! modelDescription.xml, or the archive's for a generated FMU), which predicts the
+//! status of every call:
 //!
 //! * a call illegal in the current state is `fmi2Error` and changes nothing;
 //! * a legal call with arguments the FMU must refuse (unknown or mistyped value
@@ -168,7 +172,8 @@ impl Ref {
     }
 
     /// The parameters fmi2ExitInitializationMode refuses now (empty: none).
-    fn init_refusal(&self, md: &ModelDescription, w: Which) -> Vec<&'static str> {
+    fn init_refusal(&self, fmu: &Fmu) -> Vec<&'static str> {
+        let md = &fmu.md;
         let file = match md.variables.iter().find(|v| v.name == "model_file") {
             Some(v) => match &self.values[v.vr as usize] {
                 Some(Val::S(s)) => s.as_str(),
@@ -176,8 +181,27 @@ impl Ref {
             },
             None => "arm.toml",
         };
-        init_refusal(w, &|name| self.number(md, name), file)
+        let own = own_reference_timing(fmu);
+        init_refusal(fmu.which, &|name| self.number(md, name), file, own)
     }
+}
+
+/// (Ts, period) of the reference file a generated controller was made with (`reference`
+/// in its `resources/generated.toml`): its `Ts` and `period` start at these values and,
+/// with its own reference in use, must stay there. `None` for any other FMU.
+fn own_reference_timing(fmu: &Fmu) -> Option<(f64, f64)> {
+    if fmu.which != Which::Controller {
+        return None;
+    }
+    let manifest = std::fs::read_to_string(fmu.resources_dir()?.join("generated.toml")).ok()?;
+    let has_reference = manifest
+        .lines()
+        .any(|l| l.trim_start().starts_with("reference"));
+    if !has_reference {
+        return None;
+    }
+    let start = |name: &str| fmu.md.var(name).start_f64();
+    Some((start("Ts")?, start("period")?))
 }
 
 fn start_val(v: &Var) -> Val {
@@ -413,7 +437,7 @@ impl<'a> Runner<'a> {
                 let s = self.inst.exit();
                 count(1);
                 let legal = self.legal(F::ExitInitializationMode);
-                let refusal = self.model.init_refusal(md, self.fmu.which);
+                let refusal = self.model.init_refusal(self.fmu);
                 let want = if legal && refusal.is_empty() { OK } else { ERR };
                 let recs = self.expect("fmi2ExitInitializationMode", s, want)?;
                 if legal && s == ERR {
@@ -545,7 +569,7 @@ impl<'a> Runner<'a> {
                     self.expect(&fname, s, ERR)?;
                 } else if self.model.state == InitializationMode
                     && !vrs.is_empty()
-                    && !self.model.init_refusal(md, self.fmu.which).is_empty()
+                    && !self.model.init_refusal(self.fmu).is_empty()
                 {
                     // Reading calculated values runs the initialization, which fails.
                     self.expect(&fname, s, ERR)?;
@@ -867,10 +891,15 @@ fn run_sequence(fmu: &Fmu, resources: &Option<String>, ops: &[Op]) -> Result<(),
     r.cleanup()
 }
 
-fn fuzz(w: Which) -> Result<(usize, f64), String> {
-    let fmu = Fmu::load(w);
-    let unpacked = Unpacked::new(w);
-    let resources = Some(unpacked.resources_uri());
+/// Fuzz `fmu` of `pair`: with the resources of its package (a shipped binary) or its own
+/// (a generated FMU, which also gets them when a re-instantiation passes none).
+fn fuzz(pair: Pair, fmu: &Fmu) -> Result<(usize, f64), String> {
+    let w = fmu.which;
+    let unpacked = fmu.is_shipped().then(|| Unpacked::new(w));
+    let resources = unpacked
+        .as_ref()
+        .map(Unpacked::resources_uri)
+        .or(fmu.resources().map(str::to_string));
     let config = Config {
         cases: CASES,
         failure_persistence: None,
@@ -879,6 +908,7 @@ fn fuzz(w: Which) -> Result<(usize, f64), String> {
     };
     let mut seed = SEED;
     seed[31] ^= w as u8;
+    seed[30] ^= pair as u8;
     let mut runner =
         TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &seed));
     let before = CALLS.load(Ordering::Relaxed);
@@ -889,13 +919,13 @@ fn fuzz(w: Which) -> Result<(usize, f64), String> {
     let started = Instant::now();
     runner
         .run(&vec(op(), LEN), |ops| {
-            run_sequence(&fmu, &resources, &ops).map_err(TestCaseError::fail)
+            run_sequence(fmu, &resources, &ops).map_err(TestCaseError::fail)
         })
-        .map_err(|e| format!("{}: {e}", w.id()))?;
+        .map_err(|e| format!("{}: {e}", fmu.id()))?;
     let st: Vec<usize> = STATS.iter().map(|s| s.load(Ordering::Relaxed)).collect();
     println!(
         "  {}: {} successful steps, {} initializations ({} refused), {} FMU-state restores, {} serialize/deserialize round trips",
-        w.id(),
+        fmu.id(),
         st[0],
         st[1],
         st[2],
@@ -915,7 +945,17 @@ fn fuzz(w: Which) -> Result<(usize, f64), String> {
 fn main() {
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
-        let results: Vec<_> = Which::ALL.iter().map(|&w| (w, fuzz(w))).collect();
+        let results: Vec<_> = Pair::ARM_SIZED
+            .iter()
+            .flat_map(|&pair| {
+                let (plant, ctrl) = pair.load();
+                [(pair, plant), (pair, ctrl)]
+            })
+            .map(|(pair, fmu)| {
+                let r = fuzz(pair, &fmu);
+                (fmu.id().to_string(), r)
+            })
+            .collect();
         let _ = tx.send(results);
     });
     // A hang is a failure too: the whole run takes a few seconds.
@@ -924,12 +964,11 @@ fn main() {
         std::process::exit(2);
     };
     let mut failed = false;
-    for (w, r) in results {
+    for (id, r) in results {
         match r {
             Ok((calls, secs)) => {
                 println!(
-                    "call-sequence fuzzing {}: {CASES} sequences, {calls} FMI calls, all statuses as the FMI 2.0 state machine allows ({secs:.1} s)",
-                    w.id()
+                    "call-sequence fuzzing {id}: {CASES} sequences, {calls} FMI calls, all statuses as the FMI 2.0 state machine allows ({secs:.1} s)"
                 );
                 if calls < MIN_CALLS {
                     println!("FAILED: fewer than {MIN_CALLS} calls");

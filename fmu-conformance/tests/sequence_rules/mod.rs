@@ -106,8 +106,15 @@ pub fn parameter_value(pick: u8, v: &Var) -> f64 {
 
 /// Why fmi2ExitInitializationMode refuses the parameters `x` (numbers by name, Booleans
 /// as 0/1) and `model_file`: the names of the offending parameters, one of which the
-/// message names (empty: accepted).
-pub fn init_refusal(w: Which, x: &dyn Fn(&str) -> f64, model_file: &str) -> Vec<&'static str> {
+/// message names (empty: accepted). `own_reference`: (Ts, period) of the reference file
+/// of a generated controller (docs/own-plant.md: with it in use, `reference_source` = 0,
+/// `Ts` and `period` must keep these values).
+pub fn init_refusal(
+    w: Which,
+    x: &dyn Fn(&str) -> f64,
+    model_file: &str,
+    own_reference: Option<(f64, f64)>,
+) -> Vec<&'static str> {
     let mut bad = Vec::new();
     let positive = |name: &'static str, bad: &mut Vec<&'static str>| {
         let v = x(name);
@@ -149,6 +156,14 @@ pub fn init_refusal(w: Which, x: &dyn Fn(&str) -> f64, model_file: &str) -> Vec<
                 && (x("reference_source") != 0.0 || x("start_at_rest") == 0.0)
             {
                 bad.push("start_periodic");
+            }
+            if let Some((ts0, period0)) = own_reference {
+                let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+                if x("reference_source") == 0.0
+                    && !(close(x("Ts"), ts0) && close(x("period"), period0))
+                {
+                    bad.push("Ts");
+                }
             }
             if model_file != "arm.toml" {
                 bad.push("model_file");

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Leak check of both packaged FMUs under valgrind memcheck: the fmu-leakcheck driver
+# Leak check of the packaged FMUs (and of generated pairs, below) under valgrind memcheck: the fmu-leakcheck driver
 # (fmu-conformance/src/bin/fmu-leakcheck.rs) loads target/release/libarmplant.so and
 # libprccontroller.so, runs instantiate -> full closed loop -> FMU states -> reset ->
 # refused calls -> terminate -> free (also an instance freed in state Error), and
@@ -50,12 +50,36 @@ FMU_LEAKCHECK_KEEP_LOADED=1 memcheck "shipped FMUs" --leak-check=full --errors-f
     -- target/release/fmu-leakcheck "${1:-400}"
 echo "valgrind memcheck: no definitely lost bytes, no memory errors"
 
-# A generated FMU pair (prc-fmu generate, docs/own-plant.md): the 2x3 wide plant and its
-# controller in closed loop through the cosim master, which unloads the libraries
-# (dlclose): the variable table a generated FMU builds at fmi2Instantiate is freed then
-# by the library's destructor (fmi2_slave::kept), so definitely lost bytes count here too.
+# Generated FMU pairs (prc-fmu generate, docs/own-plant.md). The libraries are unloaded
+# (dlclose) here: the variable table a generated FMU builds at fmi2Instantiate is freed
+# then by the library's destructor (fmi2_slave::kept), so definitely lost bytes count.
+# --keep-debuginfo names the functions of the unloaded libraries. One block is
+# suppressed, by (mangled) name: the 1 KiB stdout buffer that the Rust runtime inside a library
+# allocates once (clarabel's default print target calls std::io::stdout() when the
+# controller builds its QP solver) and that no library can free at unload; the shipped
+# controller has it too (reachable there, as the check above keeps the library loaded).
+supp="$gen/rust-stdout.supp"
+cat > "$supp" <<'SUPP'
+{
+   rust-runtime-stdout-buffer-of-an-unloaded-library
+   Memcheck:Leak
+   match-leak-kinds: definite
+   fun:malloc
+   ...
+   fun:_RNvNtNtCs*_3std2io5stdio6stdout
+}
+SUPP
+gen_opts=(--leak-check=full --errors-for-leak-kinds=definite --keep-debuginfo=yes --suppressions="$supp")
 cargo build --release -q -p prc-fmu -p cosim --bins
+target/release/prc-fmu generate --model models/arm.toml --reference models/arm_period.csv \
+    --name VgArm --out "$gen" >/dev/null
 target/release/prc-fmu generate --model models/examples/wide2x3.toml --name VgWide --out "$gen" >/dev/null
-memcheck "generated VgWide pair" --leak-check=full --errors-for-leak-kinds=definite \
+
+# The arm's tables as a generated pair, through the same driver paths as the shipped one.
+memcheck "generated VgArm pair" "${gen_opts[@]}" \
+    -- target/release/fmu-leakcheck "${1:-400}" "$gen/VgArmPlant.fmu" "$gen/VgArmController.fmu"
+
+# The 2x3 wide plant and its controller in closed loop through the cosim master.
+memcheck "generated VgWide pair" "${gen_opts[@]}" \
     -- target/release/cosim run "$gen/VgWide.ssp" --stop-time 5 --plot none --out "$gen/run"
-echo "valgrind memcheck of a generated FMU pair (unloaded by the host): no definitely lost bytes, no memory errors"
+echo "valgrind memcheck of two generated FMU pairs (unloaded by the host): no definitely lost bytes, no memory errors"

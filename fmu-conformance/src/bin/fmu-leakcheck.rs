@@ -2,6 +2,10 @@
 //! both packaged FMUs, plus the paths that allocate on the side (FMU states, serialized
 //! states, reset, refused calls that log, an instance freed in state Error). Exits
 //! non-zero if any call misbehaves; valgrind reports the leaks.
+//!
+//! Usage: `fmu-leakcheck [STEPS [PLANT.fmu CONTROLLER.fmu]]`: the packaged binaries, or
+//! a plant/controller pair of FMU archives (e.g. written by `prc-fmu generate`), each
+//! unpacked and instantiated with its own resources.
 
 // The raw calls are in the fmu_conformance library; this driver needs none.
 #![forbid(unsafe_code)]
@@ -16,19 +20,26 @@ const H: f64 = 0.05;
 static KEEP: std::sync::Mutex<Vec<Fmu>> = std::sync::Mutex::new(Vec::new());
 
 fn run() -> Result<(), String> {
-    let plant = Fmu::load(Which::Plant);
-    let ctrl = Fmu::load(Which::Controller);
-    let unpacked = Unpacked::new(Which::Controller);
-    let steps: usize = std::env::args()
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(400);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let steps: usize = args.first().and_then(|s| s.parse().ok()).unwrap_or(400);
+    let (plant, ctrl) = match &args[..] {
+        [_, p, c] => (
+            Fmu::from_archive(Which::Plant, p.as_ref()),
+            Fmu::from_archive(Which::Controller, c.as_ref()),
+        ),
+        [] | [_] => (Fmu::load(Which::Plant), Fmu::load(Which::Controller)),
+        _ => return Err("usage: fmu-leakcheck [STEPS [PLANT.fmu CONTROLLER.fmu]]".into()),
+    };
+    // The shipped controller reads its model file from the packaged resources; an
+    // archive's FMUs get their own at every instantiation.
+    let unpacked = plant.is_shipped().then(|| Unpacked::new(Which::Controller));
+    let ctrl_resources = unpacked.as_ref().map(Unpacked::resources_uri);
 
     // A full run with logging on (the events are formatted and delivered), the
     // controller from its unpacked resources, constrained so the QP runs.
     let p = plant.instantiate_with("plant", None, true).ok_or("plant")?;
     let c = ctrl
-        .instantiate_with("ctrl", Some(&unpacked.resources_uri()), true)
+        .instantiate_with("ctrl", ctrl_resources.as_deref(), true)
         .ok_or("controller")?;
     p.set_r("noise_std", 0.01);
     c.set_r("du1_max", 0.05);
@@ -94,7 +105,7 @@ fn run() -> Result<(), String> {
 fn main() -> ExitCode {
     match run() {
         Ok(()) => {
-            println!("fmu-leakcheck: both FMUs instantiated, run, reset, freed");
+            println!("fmu-leakcheck: plant and controller instantiated, run, reset, freed");
             ExitCode::SUCCESS
         }
         Err(e) => {

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Leak check of the packaged FMUs (and of generated pairs, below) under valgrind memcheck: the fmu-leakcheck driver
+# Leak check under valgrind memcheck. The fmu-leakcheck driver
 # (fmu-conformance/src/bin/fmu-leakcheck.rs) loads target/release/libarmplant.so and
 # libprccontroller.so, runs instantiate -> full closed loop -> FMU states -> reset ->
 # refused calls -> terminate -> free (also an instance freed in state Error), and
-# valgrind fails the run on any definitely lost byte or memory error; then the same for a
-# generated pair run by the cosim master.
+# valgrind fails the run on any definitely lost byte or memory error; then the same
+# driver on a generated Arm pair, and a generated 2x3 pair run by the cosim master.
 # Usage: bash tests/valgrind.sh [steps]     (after `cargo run --release -- package`)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."

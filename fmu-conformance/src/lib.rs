@@ -170,12 +170,17 @@ impl ModelDescription {
         let path = workspace_root()
             .join("modelDescription")
             .join(format!("{}.xml", w.id()));
-        let xml = std::fs::read_to_string(&path)
-            .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-        let md = ModelDescription::parse(&xml)
-            .unwrap_or_else(|e| panic!("cannot parse {}: {e}", path.display()));
+        let md = ModelDescription::read(&path);
         assert_eq!(md.model_identifier, w.id());
         md
+    }
+
+    /// Read and parse the modelDescription.xml at `path`, panicking with the path.
+    pub fn read(path: &Path) -> ModelDescription {
+        let xml = std::fs::read_to_string(path)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+        ModelDescription::parse(&xml)
+            .unwrap_or_else(|e| panic!("cannot parse {}: {e}", path.display()))
     }
 
     /// The variable called `name`.
@@ -229,16 +234,7 @@ impl Fmu {
             panic!("{} is missing: {HINT}", path.display());
         }
         let lib = Fmi2Library::load(&path).unwrap_or_else(|e| panic!("{e} ({HINT})"));
-        let md = ModelDescription::load(w);
-        let guid = CString::new(md.guid.clone()).expect("GUID without NUL");
-        Fmu {
-            which: w,
-            lib,
-            md,
-            guid,
-            resources: None,
-            _unpacked: None,
-        }
+        Fmu::new(w, lib, ModelDescription::load(w), None)
     }
 
     /// Unpack the FMU archive `fmu` (of kind `w`) into a folder of its own and load it:
@@ -246,24 +242,30 @@ impl Fmu {
     /// its `resources/`, passed at instantiation.
     pub fn from_archive(w: Which, fmu: &Path) -> Fmu {
         let unpacked = Unpacked::of(fmu);
-        let md_path = unpacked.dir.join("modelDescription.xml");
-        let xml = std::fs::read_to_string(&md_path)
-            .unwrap_or_else(|e| panic!("cannot read {}: {e}", md_path.display()));
-        let md = ModelDescription::parse(&xml)
-            .unwrap_or_else(|e| panic!("cannot parse {}: {e}", md_path.display()));
+        let md = ModelDescription::read(&unpacked.dir.join("modelDescription.xml"));
         let so = unpacked
             .dir
             .join("binaries/linux64")
             .join(format!("{}.so", md.model_identifier));
         let lib = Fmi2Library::load(&so).unwrap_or_else(|e| panic!("{}: {e}", so.display()));
+        Fmu::new(w, lib, md, Some(unpacked))
+    }
+
+    /// The loaded FMU; with `unpacked`, its resources are passed at instantiation.
+    fn new(
+        which: Which,
+        lib: Fmi2Library,
+        md: ModelDescription,
+        unpacked: Option<Unpacked>,
+    ) -> Fmu {
         let guid = CString::new(md.guid.clone()).expect("GUID without NUL");
         Fmu {
-            which: w,
+            which,
             lib,
             md,
             guid,
-            resources: Some(unpacked.resources_uri()),
-            _unpacked: Some(unpacked),
+            resources: unpacked.as_ref().map(Unpacked::resources_uri),
+            _unpacked: unpacked,
         }
     }
 

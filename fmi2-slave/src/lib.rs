@@ -99,7 +99,9 @@ pub trait Model: Clone + Send + Sized + 'static {
     const STATE_VERSION: u32;
 
     /// The description: identification and the variable table. Fixed for the life of
-    /// the library once [`Model::prepare`] has chosen it.
+    /// the library once [`Model::prepare`] has chosen it, and one `static` (the same
+    /// address on every call after that): the layer tells its instances and FMU states
+    /// from those of other libraries by that address.
     fn info() -> &'static ModelInfo;
 
     /// Chooses the description from the FMU's resources before anything reads

@@ -25,100 +25,13 @@ use prc::constraints::QpStatus;
 use prc::controller::{Controller, ControllerConfig, ControllerState, DesignError, Reference};
 use prc::model::TfModel;
 use prc::params::{PARAMS, ParamSet, Value, channel_limits};
-use prc::trajectory::pick_and_place;
+use prc::trajectory::{PickAndPlaceTable, pick_and_place};
 use serde::{Deserialize, Serialize};
 
 use table::{Words, table};
 
 /// Value references of the shipped 2×2 table (stable; new variables are appended).
-pub mod vr {
-    /// Input y1.
-    pub const Y1: u32 = 0;
-    /// Input y2.
-    pub const Y2: u32 = 1;
-    /// Input r1_ext.
-    pub const R1_EXT: u32 = 2;
-    /// Input r2_ext.
-    pub const R2_EXT: u32 = 3;
-    /// Output u1.
-    pub const U1: u32 = 4;
-    /// Output u2.
-    pub const U2: u32 = 5;
-    /// Output r1.
-    pub const R1: u32 = 6;
-    /// Output r2.
-    pub const R2: u32 = 7;
-    /// Output mu1.
-    pub const MU1: u32 = 8;
-    /// Output mu2.
-    pub const MU2: u32 = 9;
-    /// Output qp_status.
-    pub const QP_STATUS: u32 = 10;
-    /// Parameter Ts.
-    pub const TS: u32 = 11;
-    /// Parameter Np.
-    pub const NP: u32 = 12;
-    /// Parameter Nc.
-    pub const NC: u32 = 13;
-    /// Parameter rc.
-    pub const RC: u32 = 14;
-    /// Parameter rob.
-    pub const ROB: u32 = 15;
-    /// Parameter period.
-    pub const PERIOD: u32 = 16;
-    /// Parameter harmonics.
-    pub const HARMONICS: u32 = 17;
-    /// Parameter internal_model.
-    pub const INTERNAL_MODEL: u32 = 18;
-    /// Parameter reference_source.
-    pub const REFERENCE_SOURCE: u32 = 19;
-    /// Parameter start_at_rest.
-    pub const START_AT_REST: u32 = 20;
-    /// Parameter u1_min.
-    pub const U1_MIN: u32 = 21;
-    /// Parameter u1_max.
-    pub const U1_MAX: u32 = 22;
-    /// Parameter u2_min.
-    pub const U2_MIN: u32 = 23;
-    /// Parameter u2_max.
-    pub const U2_MAX: u32 = 24;
-    /// Parameter du1_max.
-    pub const DU1_MAX: u32 = 25;
-    /// Parameter du2_max.
-    pub const DU2_MAX: u32 = 26;
-    /// Parameter y1_min.
-    pub const Y1_MIN: u32 = 27;
-    /// Parameter y1_max.
-    pub const Y1_MAX: u32 = 28;
-    /// Parameter y2_min.
-    pub const Y2_MIN: u32 = 29;
-    /// Parameter y2_max.
-    pub const Y2_MAX: u32 = 30;
-    /// Parameter constrain_all_moves.
-    pub const CONSTRAIN_ALL_MOVES: u32 = 31;
-    /// Parameter observer_weighting.
-    pub const OBSERVER_WEIGHTING: u32 = 32;
-    /// Parameter weight_exponent.
-    pub const WEIGHT_EXPONENT: u32 = 33;
-    /// Parameter model_file.
-    pub const MODEL_FILE: u32 = 34;
-    /// Calculated parameter n_states.
-    pub const N_STATES: u32 = 35;
-    /// Calculated parameter dare_iterations.
-    pub const DARE_ITERATIONS: u32 = 36;
-    /// Calculated parameter dare_residual.
-    pub const DARE_RESIDUAL: u32 = 37;
-    /// Parameter laguerre_a.
-    pub const LAGUERRE_A: u32 = 38;
-    /// Parameter laguerre_n.
-    pub const LAGUERRE_N: u32 = 39;
-    /// Parameter start_periodic.
-    pub const START_PERIODIC: u32 = 40;
-    /// Parameter design_delay.
-    pub const DESIGN_DELAY: u32 = 41;
-    /// Parameter observer.
-    pub const OBSERVER: u32 = 42;
-}
+pub mod vr;
 
 /// "No limit" (docs/interface.md §5: defaults mean unconstrained; any |value| ≥ 1e300 or ±inf), and
 /// the largest Np, Nc and harmonics K (beyond, fmi2SetInteger refuses, naming the range):
@@ -308,6 +221,8 @@ struct Running {
     r: Vec<f64>,
     /// Np·p buffer of future references for output limits with the built-in trajectory.
     preview: Vec<f64>,
+    /// One period of the built-in trajectory (read every sample), `None` for external.
+    table: Option<PickAndPlaceTable>,
     output_limits: bool,
     /// The previous move was a fallback (log once per run of fallbacks).
     in_fallback: bool,
@@ -387,6 +302,10 @@ impl PrcController {
             own: self.own.clone(),
             r: key.r0.clone(),
             preview: vec![0.0; key.config.np * p],
+            // The shipped trajectory read from a one-period table (bit-identical to the
+            // formula, without its three atan2 per sample).
+            table: (source == ReferenceSource::Builtin && matches!(self.own, Own::PickAndPlace))
+                .then(|| PickAndPlaceTable::new(key.config.ts, key.config.period)),
             output_limits,
             in_fallback: false,
             y: vec![0.0; p],
@@ -433,17 +352,24 @@ impl PrcController {
 
 impl Running {
     fn reference(&self, k: u64, r: &mut [f64]) {
-        let c = &self.key.config;
-        self.own.at(k, c.ts, c.period, r);
+        match &self.table {
+            Some(t) => r.copy_from_slice(&t.at(k)),
+            None => {
+                let c = &self.key.config;
+                self.own.at(k, c.ts, c.period, r);
+            }
+        }
     }
 
     /// r(k+1), …, r(k+Np) into the preview buffer.
     fn fill_preview(&mut self, k: u64) {
-        let c = &self.key.config;
         let p = self.r.len();
-        for (i, chunk) in self.preview.chunks_exact_mut(p).enumerate() {
-            self.own.at(k + 1 + i as u64, c.ts, c.period, chunk);
+        // Taken out and put back (no allocation) so `reference` can borrow `self`.
+        let mut preview = std::mem::take(&mut self.preview);
+        for (i, chunk) in preview.chunks_exact_mut(p).enumerate() {
+            self.reference(k + 1 + i as u64, chunk);
         }
+        self.preview = preview;
     }
 
     /// Writes `x` (v-sized: p for a wide plant, else m) mapped to the inputs, u = E x.

@@ -18,11 +18,22 @@ pub enum Pair {
     /// `generate --model models/examples/coupled3.toml` with a two-harmonic reference: a
     /// 3×3 table (channel 3 above the shipped value references).
     Generated3x3,
+    /// `generate --model models/examples/wide2x3.toml` without a reference: a wide 2×3
+    /// plant (the controller moves 2 combinations of 3 inputs and refuses input limits,
+    /// so only for suites that set none).
+    GeneratedWide,
 }
 
 impl Pair {
     /// Every pair.
-    pub const ALL: [Pair; 3] = [Pair::Shipped, Pair::GeneratedArm, Pair::Generated3x3];
+    pub const ALL: [Pair; 4] = [
+        Pair::Shipped,
+        Pair::GeneratedArm,
+        Pair::Generated3x3,
+        Pair::GeneratedWide,
+    ];
+    /// The pairs of square plants (input limits apply).
+    pub const SQUARE: [Pair; 3] = [Pair::Shipped, Pair::GeneratedArm, Pair::Generated3x3];
     /// The pairs with the arm's 2×2 tables (expectations written for the arm hold).
     pub const ARM_SIZED: [Pair; 2] = [Pair::Shipped, Pair::GeneratedArm];
 
@@ -32,6 +43,7 @@ impl Pair {
             Pair::Shipped => "shipped",
             Pair::GeneratedArm => "generated Arm",
             Pair::Generated3x3 => "generated 3x3",
+            Pair::GeneratedWide => "generated 2x3",
         }
     }
 
@@ -50,6 +62,9 @@ impl Pair {
                 &root.join("models/examples/coupled3.toml"),
                 Some(Reference::Harmonics { outputs: 3 }),
             ),
+            Pair::GeneratedWide => {
+                generated("ConfWide", &root.join("models/examples/wide2x3.toml"), None)
+            }
         }
     }
 }

@@ -1,7 +1,8 @@
 //! 16 instances of each FMU (16 closed loops with distinct parameters) stepped in 8
 //! threads give bit-for-bit the results of the same loops run one after another: no
 //! shared mutable state between instances (noise generators, caches, solvers, loggers).
-//! On the shipped pair and on generated pairs ([`Pair`]), whose libraries also choose
+//! On the shipped pair and on generated pairs of square plants ([`Pair::SQUARE`]: some
+//! loops have rate limits, which a wide plant refuses), whose libraries also choose
 //! their variable table at the first instantiation.
 
 use std::thread;
@@ -56,7 +57,7 @@ fn sequential(plant: &Fmu, ctrl: &Fmu) -> Vec<Vec<u64>> {
 
 #[test]
 fn sixteen_loops_stepped_in_eight_threads_equal_the_sequential_run() {
-    for pair in Pair::ALL {
+    for pair in Pair::SQUARE {
         threads_equal_the_sequential_run(pair);
     }
 }

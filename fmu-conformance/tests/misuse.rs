@@ -3,7 +3,7 @@
 //! reason and that the process (and the instance, where it should) survives.
 //!
 //! The table runs on every [`Pair`]: the shipped binaries and generated pairs (the arm's
-//! tables under new names, and a 3×3 plant); the case names say the kind (ArmPlant:
+//! tables under new names, a 3×3 and a wide 2×3 plant); the case names say the kind (ArmPlant:
 //! plant, PrcController: controller). A generated FMU gets its resources at every
 //! instantiation; the cases about resources say where it must differ (it refuses to
 //! instantiate without them).
@@ -1669,7 +1669,7 @@ fn main() {
         }
     }
     println!(
-        "misuse suite (plant + controller binaries of the {} pairs: shipped, generated Arm, generated 3x3): {n} cases, {} passed ({:.1} s)",
+        "misuse suite (plant + controller binaries of the {} pairs: shipped, generated Arm, 3x3 and 2x3): {n} cases, {} passed ({:.1} s)",
         Pair::ALL.len(),
         n - failed.len(),
         started.elapsed().as_secs_f64()

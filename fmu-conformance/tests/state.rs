@@ -1,7 +1,8 @@
-//! FMU state on the packaged binaries and on generated pairs ([`Pair`]): get/set and
+//! FMU state on the packaged binaries and on generated pairs: get/set and
 //! serialize/deserialize at random points of a constrained closed loop reproduce the
-//! continuation bit for bit, in the same and in other instances, and a state of another
-//! layout version is refused naming the versions.
+//! continuation bit for bit, in the same and in other instances (square plants,
+//! [`Pair::SQUARE`]: the loop runs with input limits, which a wide plant refuses), and a
+//! state of another layout version is refused naming the versions (every [`Pair`]).
 
 use std::ptr;
 
@@ -71,7 +72,7 @@ fn transfer(inst: &Instance<'_>, state: fmi2FMUstate, into: &Instance<'_>) -> fm
 
 #[test]
 fn get_set_and_serialize_at_random_points_reproduce_the_continuation() {
-    for pair in Pair::ALL {
+    for pair in Pair::SQUARE {
         random_points_reproduce_the_continuation(pair);
     }
 }

@@ -33,6 +33,8 @@ impl Chosen {
     }
 
     /// The chosen description, or `shipped()` (kept from then on) if none was chosen.
+    /// Inlined: the export layer calls it on every FMI call (its instance check).
+    #[inline]
     pub fn get(&self, shipped: fn() -> &'static ModelInfo) -> &'static ModelInfo {
         self.0.get_or_init(|| ("", shipped())).1
     }

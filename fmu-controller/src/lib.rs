@@ -191,6 +191,35 @@ impl Own {
             Own::None => r.fill(0.0),
         }
     }
+
+    /// The reference a run reads every sample: the shipped trajectory from a one-period
+    /// table (bit-identical to the formula, without its three atan2 per sample).
+    fn for_run(&self, ts: f64, period: f64) -> RunReference {
+        match self {
+            Own::PickAndPlace => RunReference::Table(PickAndPlaceTable::new(ts, period)),
+            Own::Period(p) => RunReference::Period(p.clone()),
+            Own::None => RunReference::None,
+        }
+    }
+}
+
+/// [`Own`] of a designed run, with what depends on Ts and the period built.
+#[derive(Clone, Debug)]
+enum RunReference {
+    Table(PickAndPlaceTable),
+    Period(Arc<PeriodReference>),
+    None,
+}
+
+impl RunReference {
+    /// r(k) into `r`.
+    fn at(&self, k: u64, r: &mut [f64]) {
+        match self {
+            RunReference::Table(t) => r.copy_from_slice(&t.at(k)),
+            RunReference::Period(p) => p.at(k, r),
+            RunReference::None => r.fill(0.0),
+        }
+    }
 }
 
 /// Where the reference comes from.
@@ -216,13 +245,12 @@ struct Running {
     /// u = E v for a wide plant (m > p): the controller moves v.
     input_map: Option<DMatrix<f64>>,
     source: ReferenceSource,
-    own: Own,
+    /// The own reference (`None` with an external reference, which never reads it).
+    own: RunReference,
     /// The reference used at the current sample (built-in: r(k); external: r_ext held).
     r: Vec<f64>,
     /// Np·p buffer of future references for output limits with the built-in trajectory.
     preview: Vec<f64>,
-    /// One period of the built-in trajectory (read every sample), `None` for external.
-    table: Option<PickAndPlaceTable>,
     output_limits: bool,
     /// The previous move was a fallback (log once per run of fallbacks).
     in_fallback: bool,
@@ -299,13 +327,12 @@ impl PrcController {
             ctrl: ctrl.clone(),
             input_map,
             source,
-            own: self.own.clone(),
+            own: match source {
+                ReferenceSource::Builtin => self.own.for_run(ts, period),
+                ReferenceSource::External => RunReference::None,
+            },
             r: key.r0.clone(),
             preview: vec![0.0; key.config.np * p],
-            // The shipped trajectory read from a one-period table (bit-identical to the
-            // formula, without its three atan2 per sample).
-            table: (source == ReferenceSource::Builtin && matches!(self.own, Own::PickAndPlace))
-                .then(|| PickAndPlaceTable::new(key.config.ts, key.config.period)),
             output_limits,
             in_fallback: false,
             y: vec![0.0; p],
@@ -351,25 +378,12 @@ impl PrcController {
 }
 
 impl Running {
-    fn reference(&self, k: u64, r: &mut [f64]) {
-        match &self.table {
-            Some(t) => r.copy_from_slice(&t.at(k)),
-            None => {
-                let c = &self.key.config;
-                self.own.at(k, c.ts, c.period, r);
-            }
-        }
-    }
-
     /// r(k+1), …, r(k+Np) into the preview buffer.
     fn fill_preview(&mut self, k: u64) {
         let p = self.r.len();
-        // Taken out and put back (no allocation) so `reference` can borrow `self`.
-        let mut preview = std::mem::take(&mut self.preview);
-        for (i, chunk) in preview.chunks_exact_mut(p).enumerate() {
-            self.reference(k + 1 + i as u64, chunk);
+        for (i, chunk) in self.preview.chunks_exact_mut(p).enumerate() {
+            self.own.at(k + 1 + i as u64, chunk);
         }
-        self.preview = preview;
     }
 
     /// Writes `x` (v-sized: p for a wide plant, else m) mapped to the inputs, u = E x.
@@ -581,11 +595,7 @@ impl Model for PrcController {
             }
             run.in_fallback = fallback;
             match run.source {
-                ReferenceSource::Builtin => {
-                    let mut r = std::mem::take(&mut run.r);
-                    run.reference(k + 1, &mut r);
-                    run.r = r;
-                }
+                ReferenceSource::Builtin => run.own.at(k + 1, &mut run.r),
                 ReferenceSource::External => run.r.copy_from_slice(&run.r_ext),
             }
         }

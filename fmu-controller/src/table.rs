@@ -14,9 +14,8 @@ use crate::DEFAULT_MODEL_FILE;
 /// Whose words the descriptions use and what the generated FMU carries.
 #[derive(Clone, Copy)]
 pub(crate) enum Words<'a> {
-    /// The shipped PrcController (the arm, the built-in pick-and-place trajectory): the
-    /// builder's words for the static table of [`crate::shipped`], checked by a test.
-    #[cfg_attr(not(test), allow(dead_code))]
+    /// The shipped PrcController (the arm, the built-in pick-and-place trajectory): its
+    /// table is checked against the committed modelDescription/PrcController.xml.
     Arm,
     /// A generated controller: its model, model file and reference file (if any).
     Generated {

@@ -56,23 +56,25 @@ impl Study {
             "|u2| commanded, max",
         ]);
         let mut curves = [Vec::new(), Vec::new()];
-        let mut cmd = String::new();
+        // The case the report gives as a command to run by hand (with Table 1, whose
+        // settings are the case's own): the drive saturating with the controller's limits.
+        const BY_HAND: usize = 2;
+        let cases: [(&str, Vec<String>); 3] = [
+            ("drive not saturating", Vec::new()),
+            (
+                "drive saturating at ±100, no controller limits",
+                vec![format!("ArmPlant.u2_sat={SAT}")],
+            ),
+            (
+                "drive saturating at ±100, controller limits ±100",
+                vec![
+                    format!("ArmPlant.u2_sat={SAT}"),
+                    format!("PrcController.u2_min={}", -SAT),
+                    format!("PrcController.u2_max={SAT}"),
+                ],
+            ),
+        ];
         for (mode, base) in &modes {
-            let cases: [(&str, Vec<String>); 3] = [
-                ("drive not saturating", Vec::new()),
-                (
-                    "drive saturating at ±100, no controller limits",
-                    vec![format!("ArmPlant.u2_sat={SAT}")],
-                ),
-                (
-                    "drive saturating at ±100, controller limits ±100",
-                    vec![
-                        format!("ArmPlant.u2_sat={SAT}"),
-                        format!("PrcController.u2_min={}", -SAT),
-                        format!("PrcController.u2_max={SAT}"),
-                    ],
-                ),
-            ];
             for (label, extra) in &cases {
                 let mut settings = base.clone();
                 settings.extend(extra.iter().cloned());
@@ -112,12 +114,11 @@ impl Study {
                         curves[j].push((format!("{mode}, {label}"), rms[j].clone()));
                     }
                 }
-                if *mode == "Table 1" && extra.len() == 3 {
-                    cmd = run.command.clone();
-                }
             }
         }
-        self.fragment("cmd-recovery", format!("`{cmd}`"));
+        // Already run above: the cache returns it.
+        let by_hand = self.run(Sys::Recovery, &cases[BY_HAND].1, None)?;
+        self.fragment("cmd-recovery", format!("`{}`", by_hand.command));
         self.table("recovery", &t)?;
         self.rms_per_period_figure(
             "saturation-recovery.png",

@@ -259,3 +259,40 @@ def test_info_lists_every_variable(identifier):
             f"{v.name} missing in:\n{p.stdout}"
     assert f"{len(md.modelVariables)} variables:" in p.stdout
     assert "direct feedthrough: none" in p.stdout
+
+
+def _has_avx():
+    try:
+        flags = next(l for l in open("/proc/cpuinfo") if l.startswith("flags"))
+    except (OSError, StopIteration):
+        return False
+    return " avx " in f" {flags.split(':', 1)[1].strip()} "
+
+
+@pytest.mark.parametrize("sets", [
+    [],  # Table 1: companion internal model, pulse basis
+    # modal internal model with the harmonic weighting, a design delay, a delayed and noisy
+    # plant with a gain error (split ZOH steps), Laguerre moves
+    ["PrcController.internal_model=1", "PrcController.observer_weighting=1",
+     "PrcController.design_delay=2", "PrcController.laguerre_n=4", "PrcController.laguerre_a=0.5",
+     "ArmPlant.dead_time=0.13", "ArmPlant.noise_std=0.1", "ArmPlant.gain1=1.2"],
+], ids=["table1", "modal-delay-noise"])
+def test_avx_and_portable_step_kernels_give_the_same_bits(sets, tmp_path):
+    """The FMUs' step loops run compiled for AVX where the processor has it (prc/src/simd.rs)
+    and for any x86-64 otherwise; PRC_FMU_PORTABLE forces the latter. Both must write the same
+    CSV, byte for byte, over 200 s (4 000 steps) of the default loop."""
+    import os
+    if not _has_avx():
+        pytest.skip("this processor has no AVX: only the portable variant can run here")
+    args = ["run", ROOT / "systems" / "arm_prc.toml", "--stop-time", "200", "--plot", "none"]
+    for s in sets:
+        args += ["--set", s]
+    outs = {}
+    for name, env in [("avx", {}), ("portable", {"PRC_FMU_PORTABLE": "1"})]:
+        out = tmp_path / name
+        p = subprocess.run([str(COSIM), *map(str, args), "--out", str(out)], capture_output=True,
+                           text=True, timeout=600, env={**os.environ, **env})
+        assert p.returncode == 0, p.stderr
+        outs[name] = (out.with_suffix(".csv")).read_bytes()
+    assert len(outs["avx"]) > 4000 * 50
+    assert outs["avx"] == outs["portable"]

@@ -46,6 +46,7 @@ fn fixed<const S: usize>(out: &mut [f64], a: &[f64], x: &[f64], extra: &[Cols<'_
     *out = acc;
 }
 
+#[inline(always)]
 fn dynamic(out: &mut [f64], a: &[f64], x: &[f64], extra: &[Cols<'_>]) {
     let s = out.len();
     let mut cols = a.chunks_exact(s).zip(x);
@@ -71,11 +72,20 @@ fn dynamic(out: &mut [f64], a: &[f64], x: &[f64], extra: &[Cols<'_>]) {
 /// `out = A x + Σ extra` for one block (s = `out.len()` = `x.len()`, `a` holds s·s
 /// values column-major). `out` and `x` must not overlap (they cannot: `&mut`).
 ///
+/// Always inlined, so that inside [`crate::simd::wide`] it is compiled for the wide
+/// registers of the caller's variant.
+///
 /// # Panics
 /// If `a`, `x` or an extra column is shorter than stated.
-#[inline]
+#[inline(always)]
 pub(crate) fn block_mv(out: &mut [f64], a: &[f64], x: &[f64], extra: &[Cols<'_>]) {
     assert!(a.len() >= out.len() * out.len() && x.len() == out.len());
+    sized(out, a, x, extra);
+}
+
+/// The dispatch on the block size, inlined into each instruction-set variant.
+#[inline(always)]
+fn sized(out: &mut [f64], a: &[f64], x: &[f64], extra: &[Cols<'_>]) {
     macro_rules! dispatch {
         ($($s:literal)*) => {
             match out.len() {
@@ -114,7 +124,6 @@ mod tests {
             expect.gemv(1.0, &a, &x, 0.0);
             expect.gemv(1.0, &b, &v, 1.0);
             expect.axpy(w[0], &g, 1.0);
-            let mut out = vec![0.0; s];
             let extra = [
                 Cols {
                     data: b.as_slice(),
@@ -127,9 +136,22 @@ mod tests {
                     w: &w,
                 },
             ];
+            // Both variants: as compiled for any processor, and inside `simd::wide` (with
+            // AVX where this processor has it).
+            let mut variants: Vec<(&str, Vec<f64>)> = Vec::new();
+            let mut out = vec![0.0; s];
             block_mv(&mut out, a.as_slice(), x.as_slice(), &extra);
-            for i in 0..s {
-                assert_eq!(out[i].to_bits(), expect[i].to_bits(), "s = {s}, i = {i}");
+            variants.push(("portable", out.clone()));
+            crate::simd::wide(|| block_mv(&mut out, a.as_slice(), x.as_slice(), &extra));
+            variants.push(("wide", out.clone()));
+            for (name, out) in &variants {
+                for i in 0..s {
+                    assert_eq!(
+                        out[i].to_bits(),
+                        expect[i].to_bits(),
+                        "{name}: s = {s}, i = {i}"
+                    );
+                }
             }
         }
     }

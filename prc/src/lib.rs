@@ -6,8 +6,9 @@
 //! controller side (`internal_model` → `augmented` → `dare` → `observer`, `mpc`,
 //! `constraints`, `controller`) and the built-in reference (`trajectory`).
 
-// Pure declarations and math: no unsafe anywhere, and none may creep in.
-#![forbid(unsafe_code)]
+// Pure declarations and math: no unsafe except the one call of blockmv's AVX variant after
+// the run-time CPU check (`deny`, so that one call must say `allow` where it stands).
+#![deny(unsafe_code)]
 
 pub mod analysis;
 pub mod augmented;
@@ -28,4 +29,5 @@ pub mod periodic;
 pub mod plant;
 pub mod realization;
 pub mod reduced_observer;
+mod simd;
 pub mod trajectory;

@@ -49,6 +49,7 @@ impl Controller {
     /// Hand-written loops over the contiguous column-major data, in exactly the order of
     /// operations of the `nalgebra` products they replace (`gemv` accumulates column by
     /// column), so the results are bit-identical to them.
+    #[inline(always)]
     pub(super) fn compute_move(&mut self) -> StepResult {
         let (n, m) = (self.n, self.m);
         let nd = self.im.dim();
@@ -121,6 +122,7 @@ impl Controller {
     /// With a delay chain ([`crate::delay`], d = design_delay > 0) the plant blocks are
     /// driven by the oldest chain element ŵd instead of u + µ̂, the chain shifts
     /// (ŵ1 ← u + µ̂, ŵi ← ŵ(i−1)), and Kob·e is added to the chain rows as to all others.
+    #[inline(always)]
     fn observer_update(&mut self, y: &[f64], r: &[f64]) {
         let (n, m) = (self.n, self.m);
         let (np, d) = (self.n_plant, self.delay);
@@ -253,10 +255,15 @@ impl Controller {
     }
 
     pub(super) fn step_unchecked(&mut self, y: &[f64], r: &[f64]) -> StepResult {
-        self.observer_update(y, r);
-        self.sample += 1;
-        self.u_prev.copy_from(&self.u);
-        self.compute_move()
+        crate::simd::wide(
+            #[inline(always)]
+            || {
+                self.observer_update(y, r);
+                self.sample += 1;
+                self.u_prev.copy_from(&self.u);
+                self.compute_move()
+            },
+        )
     }
 
     /// Recomputes u(k) from the current ẑ(k) and u(k−1) with a reference preview

@@ -570,6 +570,17 @@ impl Plant {
             }
         }
 
+        crate::simd::wide(
+            #[inline(always)]
+            || self.step_checked(h, u, d),
+        );
+        Ok(())
+    }
+
+    /// [`Plant::step`] after its checks (inlined into each [`crate::simd::wide`] variant).
+    #[inline(always)]
+    fn step_checked(&mut self, h: f64, u: &[f64], d: &[f64]) {
+        let m = self.n_inputs;
         // This step's input enters the delay line with age 0.
         self.history.push_back((0.0, 0, h));
         for ((g, &uj), &s) in self.gain.iter().zip(u).zip(&self.sat) {
@@ -619,12 +630,12 @@ impl Plant {
             self.values.drain(..m);
         }
         self.update_outputs();
-        Ok(())
     }
 
     /// x ← Φ(δ) x + Γ(δ) v with v = history value `entry` + d, block by block (one
     /// register-blocked kernel per block, bit-identical to `gemv(1, Φ, x, 0)` followed by
     /// `axpy(v, Γ, 1)`).
+    #[inline(always)]
     fn advance(&mut self, delta: f64, entry: usize, d: &[f64], tol: f64) {
         let slot = self.cache.slot(delta, tol);
         let m = self.n_inputs;
@@ -646,6 +657,7 @@ impl Plant {
     }
 
     /// y = C x, plus fresh noise when noise_std > 0.
+    #[inline(always)]
     fn update_outputs(&mut self) {
         self.y.fill(0.0);
         for (info, c) in self.blocks.iter().zip(&self.c) {

@@ -372,7 +372,8 @@ pub struct Plant {
     blocks: Vec<BlockInfo>,
     c: Vec<DVector<f64>>,
     x: DVector<f64>,
-    tmp: DVector<f64>,
+    /// Scratch of x's size: each ZOH step writes here and swaps (no copy back).
+    x_next: DVector<f64>,
     y: Vec<f64>,
     gain: Vec<f64>,
     dead_time: f64,
@@ -465,7 +466,6 @@ impl Plant {
         // Age = dead_time: the pre-start drive is in force from t = 0 on (and before).
         history.push_back((params.dead_time, 0, 0.0));
 
-        let max_n = blocks.iter().map(|b| b.n).max().unwrap_or(0);
         let mut plant = Plant {
             freq_scale: params.freq_scale,
             sat,
@@ -478,7 +478,7 @@ impl Plant {
                 .map(|b| DVector::from_iterator(b.c.len(), b.c.iter().copied()))
                 .collect(),
             x,
-            tmp: DVector::zeros(max_n),
+            x_next: DVector::zeros(offset),
             y: vec![0.0; p],
             gain: params.gain.clone(),
             dead_time: params.dead_time,
@@ -639,21 +639,21 @@ impl Plant {
     fn advance(&mut self, delta: f64, entry: usize, d: &[f64], tol: f64) {
         let slot = self.cache.slot(delta, tol);
         let m = self.n_inputs;
-        let (x, tmp) = (self.x.as_mut_slice(), self.tmp.as_mut_slice());
+        let (x, xn) = (self.x.as_slice(), self.x_next.as_mut_slice());
         for (k, info) in self.blocks.iter().enumerate() {
             let v = [self.values[entry * m + info.input] + d[info.input]];
             let phi = &self.cache.phi[slot][k];
             let gamma = &self.cache.gamma[slot][k];
-            let xb = &mut x[info.offset..info.offset + info.n];
-            let tb = &mut tmp[..info.n];
+            let block = info.offset..info.offset + info.n;
             let extra = [Cols {
                 data: gamma.as_slice(),
                 ld: info.n,
                 w: &v,
             }];
-            block_mv(tb, phi.as_slice(), xb, &extra);
-            xb.copy_from_slice(tb);
+            block_mv(&mut xn[block.clone()], phi.as_slice(), &x[block], &extra);
         }
+        // The blocks tile x (block-diagonal Φ), so every entry of x_next was written.
+        std::mem::swap(&mut self.x, &mut self.x_next);
     }
 
     /// y = C x, plus fresh noise when noise_std > 0.

@@ -379,8 +379,11 @@ pub struct Plant {
     dead_time: f64,
     noise_std: f64,
     rng: NormalRng,
-    /// Delay-line timing, oldest first; `values` holds `n_inputs` numbers per entry.
-    history: VecDeque<(f64, u64, f64)>,
+    /// Delay-line timing, oldest first: (base, count, count_h), the entry's age being
+    /// base + count·count_h. The count is a whole number kept as f64 (exact below 2⁵³,
+    /// which [`Plant::restore`] enforces), so the per-step age needs no integer
+    /// conversion; `values` holds `n_inputs` numbers per entry.
+    history: VecDeque<(f64, f64, f64)>,
     values: VecDeque<f64>,
     cache: ZohCache,
 }
@@ -464,7 +467,7 @@ impl Plant {
         values.extend(v_star.iter().zip(d0).map(|(v, d)| v - d));
         let mut history = VecDeque::with_capacity(history_capacity);
         // Age = dead_time: the pre-start drive is in force from t = 0 on (and before).
-        history.push_back((params.dead_time, 0, 0.0));
+        history.push_back((params.dead_time, 0.0, 0.0));
 
         let mut plant = Plant {
             freq_scale: params.freq_scale,
@@ -582,14 +585,14 @@ impl Plant {
     fn step_checked(&mut self, h: f64, u: &[f64], d: &[f64]) {
         let m = self.n_inputs;
         // This step's input enters the delay line with age 0.
-        self.history.push_back((0.0, 0, h));
+        self.history.push_back((0.0, 0.0, h));
         for ((g, &uj), &s) in self.gain.iter().zip(u).zip(&self.sat) {
             self.values.push_back(g * saturate(uj, s));
         }
 
         let tol = TIME_TOL * h.max(self.dead_time);
         let tau = self.dead_time;
-        let offset = |e: &(f64, u64, f64)| tau - (e.0 + e.1 as f64 * e.2);
+        let offset = |e: &(f64, f64, f64)| tau - (e.0 + e.1 * e.2);
 
         // In force at the start: the newest entry that is due by then (within tol).
         let mut current = 0;
@@ -617,12 +620,12 @@ impl Plant {
 
         // Age every entry by h; a change of step length folds the count into base.
         for e in self.history.iter_mut() {
-            if e.1 > 0 && e.2 != h {
-                e.0 += e.1 as f64 * e.2;
-                e.1 = 0;
+            if e.1 > 0.0 && e.2 != h {
+                e.0 += e.1 * e.2;
+                e.1 = 0.0;
             }
             e.2 = h;
-            e.1 += 1;
+            e.1 += 1.0;
         }
         // The oldest entry retires once its successor is in force.
         while self.history.len() >= 2 && offset(&self.history[1]) <= 0.0 {
@@ -687,7 +690,8 @@ impl Plant {
                 .enumerate()
                 .map(|(k, e)| DelayEntry {
                     base: e.0,
-                    count: e.1,
+                    // A whole number below 2⁵³ (see `history`): exact.
+                    count: e.1 as u64,
                     count_h: e.2,
                     value: self.values.range(k * m..(k + 1) * m).copied().collect(),
                 })
@@ -742,7 +746,8 @@ impl Plant {
                 && e.base.is_finite()
                 && e.base >= 0.0
                 && e.count_h.is_finite()
-                && e.count_h >= 0.0;
+                && e.count_h >= 0.0
+                && e.count <= 1 << 53;
             if !ok {
                 return bad("malformed delay-line entry".into());
             }
@@ -768,7 +773,7 @@ impl Plant {
         self.history.clear();
         self.values.clear();
         for e in &s.history {
-            self.history.push_back((e.base, e.count, e.count_h));
+            self.history.push_back((e.base, e.count as f64, e.count_h));
             self.values.extend(e.value.iter().copied());
         }
         self.rng.s = s.rng;

@@ -375,6 +375,32 @@ fn value_access_checks() {
         assert!(rec.contains("input 'u' must be finite, got NaN"));
         assert_eq!(get_r(c, U), 0.0);
         assert_eq!(set_r(c, U, f64::INFINITY), ERR);
+        assert_eq!(set_r(c, U, f64::NEG_INFINITY), ERR);
+        // The finite extremes are inputs like any other (the after-initialization fast
+        // path bounds inputs by ±f64::MAX).
+        assert_eq!(set_r(c, U, f64::MAX), OK);
+        assert_eq!(get_r(c, U), f64::MAX);
+        assert_eq!(set_r(c, U, -f64::MAX), OK);
+        assert_eq!(set_r(c, U, 0.0), OK);
+        // Not a Real, or no variable, among accepted values: refused with the reason,
+        // nothing stored.
+        for (vr, why) in [
+            (N, "value reference 1 is 'n' of type Integer, not Real"),
+            (bad, "unknown value reference 99"),
+        ] {
+            let vrs = [U, vr];
+            assert_eq!(
+                api::set_real::<M>(c, vrs.as_ptr(), 2, [7.0, 1.0].as_ptr()),
+                ERR
+            );
+            assert!(rec.contains(why), "{why}");
+            assert_eq!(get_r(c, U), 0.0);
+            let mut two = [0.0; 2];
+            assert_eq!(
+                api::get_real::<M>(c, vrs.as_ptr(), 2, two.as_mut_ptr()),
+                ERR
+            );
+        }
         assert_eq!(api::set_string::<M>(c, &LABEL, 1, ptr::null()), ERR);
         let p: fmi2String = ptr::null();
         api::reset::<M>(c);

@@ -349,6 +349,11 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
 
 macro_rules! getter {
     ($(#[$doc:meta])* $name:ident, $cname:literal, $ty:expr, $cty:ty, |$inst:ident, $vr:ident| $get:expr) => {
+        getter!($(#[$doc])* $name, $cname, $ty, $cty, |$inst, $vr| $get, fast: |_i, _v| false);
+    };
+    // `fast`: whether every value reference is known to be of the type, so the values are
+    // copied without the per-value lookup (which then only serves the error message).
+    ($(#[$doc:meta])* $name:ident, $cname:literal, $ty:expr, $cty:ty, |$inst:ident, $vr:ident| $get:expr, fast: |$fi:ident, $fv:ident| $fast:expr) => {
         $(#[$doc])*
         ///
         /// # Safety
@@ -375,6 +380,15 @@ macro_rules! getter {
                     }
                     // SAFETY: non-null (checked) and `nvr` long (FMI contract).
                     let vrs = std::slice::from_raw_parts(vr, nvr);
+                    let ($fi, $fv) = (&*$inst, vrs);
+                    if $fast {
+                        for (i, &$vr) in vrs.iter().enumerate() {
+                            let x = $get;
+                            // SAFETY: `value` is non-null and `nvr` long (FMI contract).
+                            *value.add(i) = x;
+                        }
+                        return fmi2Status::fmi2OK;
+                    }
                     for (i, &$vr) in vrs.iter().enumerate() {
                         if lookup::<M>(&$inst.logger, f, $vr, $ty).is_none() {
                             return fmi2Status::fmi2Error;
@@ -392,7 +406,8 @@ macro_rules! getter {
 
 getter!(
     /// `fmi2GetReal`.
-    get_real, "fmi2GetReal", VarType::Real, fmi2Real, |inst, vr| inst.values.r(vr)
+    get_real, "fmi2GetReal", VarType::Real, fmi2Real, |inst, vr| inst.values.r(vr),
+    fast: |inst, vrs| inst.real_io.all_real(vrs)
 );
 getter!(
     /// `fmi2GetInteger`.
@@ -510,6 +525,11 @@ fn not_settable(var: &Variable, state: State, fname: &str) -> String {
 /// refused.
 macro_rules! setter {
     ($(#[$doc:meta])* $name:ident, $cname:literal, $ty:expr, $cty:ty, |$var:ident, $x:ident| $check:expr, |$vals:ident, $vr:ident, $y:ident| $store:expr) => {
+        setter!($(#[$doc])* $name, $cname, $ty, $cty, |$var, $x| $check, |$vals, $vr, $y| $store, fast: |_i, _v, _x| false);
+    };
+    // `fast`: whether every value is known to pass the checks below, so they are skipped
+    // (a `false` runs them all, and they say why a value is refused).
+    ($(#[$doc:meta])* $name:ident, $cname:literal, $ty:expr, $cty:ty, |$var:ident, $x:ident| $check:expr, |$vals:ident, $vr:ident, $y:ident| $store:expr, fast: |$fi:ident, $fv:ident, $fx:ident| $fast:expr) => {
         $(#[$doc])*
         ///
         /// # Safety
@@ -534,16 +554,19 @@ macro_rules! setter {
                     let vrs = std::slice::from_raw_parts(vr, nvr);
                     // SAFETY: as above.
                     let xs = std::slice::from_raw_parts(value, nvr);
-                    for (&r, &$x) in vrs.iter().zip(xs) {
-                        let Some($var) = lookup::<M>(&inst.logger, f, r, $ty) else {
-                            return fmi2Status::fmi2Error;
-                        };
-                        if let Err(e) = check_settable($var, inst.state, f) {
-                            return fail(&inst.logger, e);
-                        }
-                        let checked: Result<(), String> = $check;
-                        if let Err(e) = checked {
-                            return fail(&inst.logger, format!("{f}: {e}"));
+                    let ($fi, $fv, $fx) = (&*inst, vrs, xs);
+                    if !$fast {
+                        for (&r, &$x) in vrs.iter().zip(xs) {
+                            let Some($var) = lookup::<M>(&inst.logger, f, r, $ty) else {
+                                return fmi2Status::fmi2Error;
+                            };
+                            if let Err(e) = check_settable($var, inst.state, f) {
+                                return fail(&inst.logger, e);
+                            }
+                            let checked: Result<(), String> = $check;
+                            if let Err(e) = checked {
+                                return fail(&inst.logger, format!("{f}: {e}"));
+                            }
                         }
                     }
                     let $vals = &mut inst.values;
@@ -570,7 +593,8 @@ setter!(
     /// `fmi2SetReal`.
     set_real, "fmi2SetReal", VarType::Real, fmi2Real,
     |var, x| check_real(var, x),
-    |vals, vr, x| vals.real[vr as usize] = x
+    |vals, vr, x| vals.real[vr as usize] = x,
+    fast: |inst, vrs, xs| inst.state == State::StepComplete && inst.real_io.accepts_after_init(vrs, xs)
 );
 setter!(
     /// `fmi2SetInteger`.

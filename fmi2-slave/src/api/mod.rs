@@ -65,12 +65,22 @@ pub struct Instance<M: Model> {
     real_io: RealIo,
 }
 
-/// The value references of the Real inputs and of the Real outputs, in table order:
-/// `fmi2DoStep` checks all of them, so they are listed once per instance rather than
-/// found by scanning the whole variable table (dozens of parameters) on every step.
+/// What the per-step calls need of the variable table, derived from it once per instance
+/// (the table stays the authority: every refusal goes through the full checks, which
+/// name the variable):
+/// - the value references of the Real inputs and of the Real outputs, in table order:
+///   `fmi2DoStep` checks all of them, so they are listed rather than found by scanning
+///   the whole table (dozens of parameters) on every step;
+/// - per value reference, whether it is a Real (what `fmi2GetReal` checks per value);
+/// - per value reference, the closed interval of values `fmi2SetReal` accepts after
+///   initialization (inputs: finite and within min/max; tunable parameters: within
+///   min/max; anything else, or no Real: empty, NaN bounds), so a set in state
+///   StepComplete is one comparison pair per value ([`RealIo::accepts_after_init`]).
 struct RealIo {
     inputs: Box<[u32]>,
     outputs: Box<[u32]>,
+    is_real: Box<[bool]>,
+    set_after_init: Box<[(f64, f64)]>,
 }
 
 impl RealIo {
@@ -82,10 +92,52 @@ impl RealIo {
                 .map(|v| v.vr)
                 .collect()
         };
+        let set_after_init = info
+            .variables
+            .iter()
+            .map(|v| {
+                if v.ty != VarType::Real || !v.settable_after_init() {
+                    return (f64::NAN, f64::NAN);
+                }
+                let lo = v.min.unwrap_or(f64::NEG_INFINITY);
+                let hi = v.max.unwrap_or(f64::INFINITY);
+                if v.causality == Causality::Input {
+                    // Inputs must also be finite: −MAX ≤ x ≤ MAX is exactly that.
+                    (lo.max(-f64::MAX), hi.min(f64::MAX))
+                } else {
+                    (lo, hi)
+                }
+            })
+            .collect();
         RealIo {
             inputs: with(Causality::Input),
             outputs: with(Causality::Output),
+            is_real: info
+                .variables
+                .iter()
+                .map(|v| v.ty == VarType::Real)
+                .collect(),
+            set_after_init,
         }
+    }
+
+    /// Whether every Real in `vrs` may take the value beside it in state StepComplete,
+    /// exactly when the full checks of `fmi2SetReal` would accept it (NaN fails both
+    /// comparisons; an unknown value reference is refused).
+    #[inline]
+    fn accepts_after_init(&self, vrs: &[u32], xs: &[f64]) -> bool {
+        vrs.iter().zip(xs).all(|(&vr, &x)| {
+            self.set_after_init
+                .get(vr as usize)
+                .is_some_and(|&(lo, hi)| x >= lo && x <= hi)
+        })
+    }
+
+    /// Whether every value reference in `vrs` is a Real variable.
+    #[inline]
+    fn all_real(&self, vrs: &[u32]) -> bool {
+        vrs.iter()
+            .all(|&vr| self.is_real.get(vr as usize).copied().unwrap_or(false))
     }
 }
 

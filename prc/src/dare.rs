@@ -254,7 +254,7 @@ pub fn solve_dare_with(
         let lu = w.lu();
         rhs.view_mut((0, 0), (n, n)).copy_from(&ak);
         rhs.view_mut((0, n), (n, n)).copy_from(&g);
-        if !lu.solve_mut(&mut rhs) {
+        if !crate::triangular::lu_solve_mut(&lu, &mut rhs) {
             return Err(DareError::Singular {
                 iteration: iterations + 1,
             });

@@ -31,3 +31,4 @@ pub mod realization;
 pub mod reduced_observer;
 mod simd;
 pub mod trajectory;
+mod triangular;

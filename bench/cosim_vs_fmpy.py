@@ -4,8 +4,8 @@ lean fmpy loop (bench/fmpy_lean_loop.py: fmpy's ctypes bindings, preallocated bu
 unless --no-master, the general fmpy-based Python master (tests/fmpy_master.py), on the same
 FMUs. Checks that they give the same time series to 1e-12 and prints the wall times and the
 ratios. Both the Rust master and the lean loop are timed end to end, as processes (start,
-load, run, CSV), median of REPEATS runs each. Run through bench/cosim_vs_fmpy.sh (builds
-what it needs).
+load, run, CSV), median of REPEATS runs each, the two alternating run by run. Run through
+bench/cosim_vs_fmpy.sh (builds what it needs).
 
 Usage: python bench/cosim_vs_fmpy.py [REPEATS] [--no-master]"""
 import argparse
@@ -62,12 +62,16 @@ def fmt_runs(times):
 def main(repeats, with_master):
     with tempfile.TemporaryDirectory() as tmp:
         out = pathlib.Path(tmp) / "hour"
-        rust_times = [timed([str(COSIM), "run", str(ROOT / "systems" / "arm_prc.toml"), "--stop-time", str(STOP), "--out", str(out)])[0]
-                      for _ in range(repeats)]
-        rust = read_csv(f"{out}.csv")
         lean_csv = pathlib.Path(tmp) / "lean.csv"
-        lean_runs = [timed([sys.executable, str(LEAN), "--fmu-dir", str(FMU_DIR), "--stop-time", str(STOP),
-                            "--out", str(lean_csv)]) for _ in range(repeats)]
+        rust_times, lean_runs = [], []
+        # Interleaved, so that both see the same machine (a shared VM's speed drifts by
+        # tens of percent within minutes).
+        for _ in range(repeats):
+            rust_times.append(timed([str(COSIM), "run", str(ROOT / "systems" / "arm_prc.toml"),
+                                     "--stop-time", str(STOP), "--out", str(out)])[0])
+            lean_runs.append(timed([sys.executable, str(LEAN), "--fmu-dir", str(FMU_DIR),
+                                    "--stop-time", str(STOP), "--out", str(lean_csv)]))
+        rust = read_csv(f"{out}.csv")
         lean = read_csv(lean_csv)
     lean_times = [t for t, _ in lean_runs]
     lean_loops = [float(re.search(r"loop (\d+) ms", s).group(1)) / 1e3 for _, s in lean_runs]

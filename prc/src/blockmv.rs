@@ -106,13 +106,7 @@ mod tests {
     /// dynamic fallback.
     #[test]
     fn equals_nalgebra_bit_for_bit() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::test_rng::uniform(0x9e37_79b9_7f4a_7c15u64);
         for s in 1..=20 {
             let a = DMatrix::from_fn(s, s, |_, _| rnd());
             let x = DVector::from_fn(s, |_, _| rnd() * 10.0);

@@ -30,5 +30,7 @@ pub mod plant;
 pub mod realization;
 pub mod reduced_observer;
 mod simd;
+#[cfg(test)]
+mod test_rng;
 pub mod trajectory;
 mod triangular;

@@ -84,13 +84,7 @@ mod tests {
 
     #[test]
     fn equals_nalgebra_lu_solve_bit_for_bit() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::test_rng::uniform(0x2545_f491_4f6c_dd1du64);
         for n in [1, 2, 3, 7, 16, 54, 61] {
             // Entries over four decades (so the roundings differ between orders), with a
             // weighted diagonal so the systems are solvable.

@@ -3,7 +3,7 @@
 //! dashed, point and stem series. The PNG of a run ([`crate::plot`]) and every figure of
 //! the project's study and design analysis are drawn with it. The font is the DejaVu Sans
 //! embedded in the binary ([`crate::plot::register_font`]); PNGs are written by
-//! [`crate::plot::save_png`].
+//! [`crate::png_out::save_png`].
 
 use std::path::Path;
 
@@ -12,7 +12,8 @@ use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 
-use crate::plot::{Compression, register_font, save_png};
+use crate::plot::register_font;
+use crate::png_out::{Compression, save_png};
 
 /// A qualitative palette (matplotlib's tab10).
 pub const PALETTE: [RGBColor; 7] = [

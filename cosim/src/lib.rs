@@ -25,6 +25,7 @@ pub mod master;
 pub mod model;
 pub mod output;
 pub mod plot;
+pub mod png_out;
 pub mod recording;
 pub mod report;
 pub mod schedule;

@@ -12,10 +12,12 @@
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 
 use crate::chart::{Panel, Series, Style, draw_panel};
+use crate::png_out;
+pub use crate::png_out::{Compression, save_png};
 use crate::recording::Recording;
 use crate::report::last_period;
 use crate::system::{Node, System};
@@ -191,115 +193,143 @@ pub fn write_png(
 
 impl RunFigure {
     /// Writes the figure as a PNG (700 px per column, 300 px per panel row).
+    ///
+    /// The figure is drawn in horizontal bands of whole panel rows (the title with the
+    /// first), each on a thread of its own into its part of one buffer, and with
+    /// [`Compression::Fast`] each thread deflates its band right after drawing it
+    /// (see [`crate::png_out`]). A panel draws only inside its own cell, so the pixels
+    /// are those of drawing the whole figure on one canvas.
     pub fn write(&self, path: &Path, compression: Compression) -> Result<()> {
         register_font();
         let ncols = self.columns.len().max(1) as u32;
-        let nrows = self.columns.iter().map(Vec::len).max().unwrap_or(1) as u32;
-        let panel_h = 300u32;
+        let nrows = self.columns.iter().map(Vec::len).max().unwrap_or(1).max(1) as u32;
         let width = 700 * ncols;
-        let title_h = 50u32;
-        let height = title_h + panel_h * nrows + if self.bottom.is_some() { panel_h } else { 0 };
-        let mut buf = vec![255u8; (width * height * 3) as usize];
-        {
-            let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
-            let (head, body) = root.split_vertically(title_h);
+        let bands = self.bands(nrows);
+        let height: u32 = bands.iter().map(Band::height).sum();
+        let row_bytes = width as usize * 3;
+        // Zeroed memory comes from the kernel untouched; each band paints its own part
+        // white (the page faults and the fill run on the band's thread).
+        let mut buf = vec![0u8; row_bytes * height as usize];
+        let mut parts: Vec<&mut [u8]> = Vec::with_capacity(bands.len());
+        let mut rest = buf.as_mut_slice();
+        for b in &bands {
+            let (part, tail) = rest.split_at_mut(row_bytes * b.height() as usize);
+            parts.push(part);
+            rest = tail;
+        }
+        let fast = compression == Compression::Fast;
+        let last = bands.len() - 1;
+        let deflated = std::thread::scope(|s| {
+            let handles: Vec<_> = bands
+                .iter()
+                .zip(parts)
+                .enumerate()
+                .map(|(i, (b, part))| {
+                    s.spawn(move || -> Result<Option<png_out::Part>> {
+                        part.fill(255);
+                        self.draw_band(b, part, width, ncols)?;
+                        Ok(match fast {
+                            true => Some(png_out::deflate_rows(part, row_bytes, i == last)?),
+                            false => None,
+                        })
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join()
+                        .unwrap_or_else(|_| Err(anyhow!("plot: a drawing thread panicked")))
+                })
+                .collect::<Result<Vec<_>>>()
+        })?;
+        match deflated.into_iter().collect::<Option<Vec<_>>>() {
+            Some(parts) if fast => {
+                png_out::save_png_idat(path, width, height, &png_out::zlib_join(&parts))
+            }
+            _ => save_png(path, &buf, width, height, compression),
+        }
+    }
+
+    /// The bands of the figure: panel rows in up to [`MAX_BANDS`] groups, the title on top
+    /// of the first, the full-width bottom panel a band of its own.
+    fn bands(&self, nrows: u32) -> Vec<Band> {
+        let groups = nrows.min(MAX_BANDS);
+        let mut bands: Vec<Band> = (0..groups)
+            .map(|g| {
+                let (first, end) = (g * nrows / groups, (g + 1) * nrows / groups);
+                Band {
+                    title: g == 0,
+                    rows: first..end,
+                    bottom: false,
+                }
+            })
+            .collect();
+        if self.bottom.is_some() {
+            bands.push(Band {
+                title: false,
+                rows: nrows..nrows,
+                bottom: true,
+            });
+        }
+        bands
+    }
+
+    /// Draw band `b` into `part` (its rows of the image, white).
+    fn draw_band(&self, b: &Band, part: &mut [u8], width: u32, ncols: u32) -> Result<()> {
+        let root = BitMapBackend::with_buffer(part, (width, b.height())).into_drawing_area();
+        let mut area = root.clone();
+        if b.title {
+            let (head, body) = area.split_vertically(TITLE_H);
             head.titled(&self.title, ("sans-serif", 24))
                 .map_err(|e| anyhow!("plot: {e}"))?;
-            let (grid, bottom_area) = match &self.bottom {
-                Some(_) => {
-                    let (g, b) = body.split_vertically(panel_h * nrows);
-                    (g, Some(b))
-                }
-                None => (body, None),
-            };
-            let cells = grid.split_evenly((nrows as usize, ncols as usize));
+            area = body;
+        }
+        if b.bottom {
+            if let Some(p) = &self.bottom {
+                draw_panel(&area, p)?;
+            }
+        } else {
+            let n = b.rows.len();
+            let cells = area.split_evenly((n, ncols as usize));
             for (c, panels) in self.columns.iter().enumerate() {
-                for (r, p) in panels.iter().enumerate() {
-                    draw_panel(&cells[r * ncols as usize + c], p)?;
+                for (r, p) in panels
+                    .iter()
+                    .enumerate()
+                    .take(b.rows.end as usize)
+                    .skip(b.rows.start as usize)
+                {
+                    draw_panel(&cells[(r - b.rows.start as usize) * ncols as usize + c], p)?;
                 }
             }
-            if let (Some(b), Some(area)) = (&self.bottom, bottom_area) {
-                draw_panel(&area, b)?;
-            }
-            root.present().map_err(|e| anyhow!("plot: {e}"))?;
         }
-        save_png(path, &buf, width, height, compression)
+        root.present().map_err(|e| anyhow!("plot: {e}"))
     }
 }
 
-/// How hard to compress a PNG.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Compression {
-    /// Fast deflate: the plot of a run, written while the user waits.
-    Fast,
-    /// Best deflate: figures committed to the repository (several times slower).
-    Small,
+/// Height of the title strip (pixels).
+const TITLE_H: u32 = 50;
+/// Height of a panel row (pixels).
+const PANEL_H: u32 = 300;
+/// Most bands (threads) a figure is drawn in.
+const MAX_BANDS: u32 = 4;
+
+/// A horizontal band of the figure, drawn on one thread.
+struct Band {
+    /// The title strip on top.
+    title: bool,
+    /// The panel rows (empty for the bottom band).
+    rows: std::ops::Range<u32>,
+    /// The full-width bottom panel.
+    bottom: bool,
 }
 
-/// zlib level of [`Compression::Fast`]: on the run plot (1400×950, flat colours and
-/// anti-aliased text) unfiltered rows at level 2 take 3–4 ms and 150 kB, against 20+ ms
-/// and 127 kB for adaptive filters at level 6, and 730 kB for the png crate's own fast
-/// mode (fdeflate).
-const FAST_LEVEL: u32 = 2;
-
-/// Write an RGB buffer as a PNG, creating the directory (shared by every chart of the
-/// workspace). [`Compression::Small`] uses the png crate's adaptive filters and best
-/// deflate; [`Compression::Fast`] writes unfiltered rows through fast zlib (see
-/// [`FAST_LEVEL`]). Both are lossless: the pixels are the same.
-pub fn save_png(
-    path: &Path,
-    buf: &[u8],
-    width: u32,
-    height: u32,
-    compression: Compression,
-) -> Result<()> {
-    if let Some(dir) = path.parent()
-        && !dir.as_os_str().is_empty()
-    {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+impl Band {
+    fn height(&self) -> u32 {
+        u32::from(self.title) * TITLE_H
+            + self.rows.len() as u32 * PANEL_H
+            + u32::from(self.bottom) * PANEL_H
     }
-    let file =
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let written = match compression {
-        Compression::Small => {
-            enc.set_compression(png::Compression::Best);
-            enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
-            enc.write_header().and_then(|mut w| {
-                w.write_image_data(buf)?;
-                w.finish()
-            })
-        }
-        Compression::Fast => {
-            // The image data is written as one IDAT chunk of our own.
-            enc.validate_sequence(false);
-            let idat = zlib_unfiltered_rows(buf, width as usize * 3)
-                .with_context(|| format!("cannot compress {}", path.display()))?;
-            enc.write_header().and_then(|mut w| {
-                w.write_chunk(png::chunk::IDAT, &idat)?;
-                w.finish()
-            })
-        }
-    };
-    written.with_context(|| format!("cannot write {}", path.display()))
-}
-
-/// The zlib stream of PNG image data with filter type 0 (None) on every row of
-/// `row_bytes` bytes.
-fn zlib_unfiltered_rows(buf: &[u8], row_bytes: usize) -> std::io::Result<Vec<u8>> {
-    use std::io::Write;
-    let mut z = flate2::write::ZlibEncoder::new(
-        Vec::with_capacity(buf.len() / 16),
-        flate2::Compression::new(FAST_LEVEL),
-    );
-    for row in buf.chunks(row_bytes.max(1)) {
-        z.write_all(&[0])?;
-        z.write_all(row)?;
-    }
-    z.finish()
 }
 
 fn short(name: &str) -> &str {
@@ -314,43 +344,100 @@ fn trim(t: f64) -> String {
 mod tests {
     use super::*;
 
-    /// An RGB test picture like a plot: white, flat bands, lines and a gradient.
-    fn picture(width: u32, height: u32) -> Vec<u8> {
-        let mut buf = vec![255u8; (width * height * 3) as usize];
-        for y in 0..height {
-            for x in 0..width {
-                let i = ((y * width + x) * 3) as usize;
-                let px: [u8; 3] = if y % 37 == 0 || x == (y * 3) % width {
-                    [0, 0, 0]
-                } else if (100..140).contains(&y) {
-                    [200, 30, 40]
-                } else if x < 64 {
-                    [(x * 4) as u8, (y % 256) as u8, 128]
-                } else {
-                    continue;
-                };
-                buf[i..i + 3].copy_from_slice(&px);
-            }
+    /// A figure of `ncols` columns of `nrows` panels of sine curves (with legends), and a
+    /// bottom panel if asked.
+    fn figure(ncols: usize, nrows: usize, bottom: bool) -> RunFigure {
+        let curve = |f: f64, phase: f64| -> Vec<(f64, f64)> {
+            (0..400)
+                .map(|k| {
+                    let t = f64::from(k) * 0.05;
+                    (t, (f * t + phase).sin())
+                })
+                .collect()
+        };
+        let panel = |i: usize| Panel {
+            title: format!("panel {i}: output and reference"),
+            xlabel: "t [s]".into(),
+            ylabel: "y [rad]".into(),
+            series: vec![
+                Series::new("reference", 1, Style::Dashed, curve(0.3, 0.0)),
+                Series::new(
+                    format!("output {i}"),
+                    0,
+                    Style::Thin,
+                    curve(0.3 + 0.1 * i as f64, 0.2),
+                ),
+            ],
+            ..Panel::default()
+        };
+        RunFigure {
+            title: "test — t = 0 s … 20 s".into(),
+            columns: (0..ncols)
+                .map(|c| (0..nrows).map(|r| panel(c * nrows + r)).collect())
+                .collect(),
+            bottom: bottom.then(|| panel(99)),
         }
-        buf
     }
 
-    /// Both compressions decode (with the png crate's decoder) to the very pixels drawn.
+    /// The figure drawn on one canvas, the way it was drawn before it was split into
+    /// bands: title strip, an even grid of the panel rows, the bottom panel.
+    fn one_canvas(f: &RunFigure) -> (u32, u32, Vec<u8>) {
+        register_font();
+        let ncols = f.columns.len().max(1) as u32;
+        let nrows = f.columns.iter().map(Vec::len).max().unwrap_or(1) as u32;
+        let width = 700 * ncols;
+        let height = 50 + 300 * nrows + if f.bottom.is_some() { 300 } else { 0 };
+        let mut buf = vec![255u8; (width * height * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+            root.fill(&WHITE).unwrap();
+            let (head, body) = root.split_vertically(50);
+            head.titled(&f.title, ("sans-serif", 24)).unwrap();
+            let (grid, bottom_area) = match &f.bottom {
+                Some(_) => {
+                    let (g, b) = body.split_vertically(300 * nrows);
+                    (g, Some(b))
+                }
+                None => (body, None),
+            };
+            let cells = grid.split_evenly((nrows as usize, ncols as usize));
+            for (c, panels) in f.columns.iter().enumerate() {
+                for (r, p) in panels.iter().enumerate() {
+                    draw_panel(&cells[r * ncols as usize + c], p).unwrap();
+                }
+            }
+            if let (Some(b), Some(area)) = (&f.bottom, bottom_area) {
+                draw_panel(&area, b).unwrap();
+            }
+            root.present().unwrap();
+        }
+        (width, height, buf)
+    }
+
+    /// Drawn in bands on threads (three panel rows, a bottom panel; seven rows in four
+    /// uneven bands) and written with either compression, the PNG decodes to the pixels of
+    /// the same figure drawn on one canvas.
     #[test]
-    fn png_round_trips_the_pixels() {
-        let (width, height) = (301, 203);
-        let buf = picture(width, height);
+    fn banded_figure_has_the_pixels_of_one_canvas() {
         let dir = tempfile::tempdir().unwrap();
-        for compression in [Compression::Fast, Compression::Small] {
-            let path = dir.path().join(format!("{compression:?}.png"));
-            save_png(&path, &buf, width, height, compression).unwrap();
-            let decoder = png::Decoder::new(std::fs::File::open(&path).unwrap());
-            let mut reader = decoder.read_info().unwrap();
-            let mut out = vec![0; reader.output_buffer_size()];
-            let info = reader.next_frame(&mut out).unwrap();
-            assert_eq!((info.width, info.height), (width, height));
-            assert_eq!(info.color_type, png::ColorType::Rgb);
-            assert_eq!(&out[..info.buffer_size()], &buf[..], "{compression:?}");
+        for (ncols, nrows, bottom) in [(2, 3, false), (2, 2, true), (1, 7, true)] {
+            let f = figure(ncols, nrows, bottom);
+            let (width, height, want) = one_canvas(&f);
+            for compression in [Compression::Fast, Compression::Small] {
+                let path = dir.path().join("f.png");
+                f.write(&path, compression).unwrap();
+                let decoder = png::Decoder::new(std::fs::File::open(&path).unwrap());
+                let mut reader = decoder.read_info().unwrap();
+                let mut got = vec![0; reader.output_buffer_size()];
+                let info = reader.next_frame(&mut got).unwrap();
+                assert_eq!((info.width, info.height), (width, height));
+                let differ = got[..info.buffer_size()]
+                    .iter()
+                    .zip(&want)
+                    .filter(|(a, b)| a != b)
+                    .count();
+                assert_eq!(differ, 0, "{ncols}x{nrows} bottom {bottom} {compression:?}");
+            }
         }
     }
 }

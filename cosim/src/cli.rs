@@ -327,11 +327,12 @@ fn run_system(
     if verbose > 0 {
         let t = outcome.timings;
         eprintln!(
-            "[cosim] info: load {:.1} ms, initialization {:.1} ms, {} steps {:.1} ms (CSV written meanwhile), PNG {:.1} ms, total {:.1} ms",
+            "[cosim] info: load {:.1} ms, initialization {:.1} ms, {} steps {:.1} ms (CSV written meanwhile, its tail {:.1} ms), PNG {:.1} ms, total {:.1} ms",
             t.load.as_secs_f64() * 1e3,
             t.init.as_secs_f64() * 1e3,
             sys.n_steps,
             t.run.as_secs_f64() * 1e3,
+            t.csv_tail.as_secs_f64() * 1e3,
             png_time.as_secs_f64() * 1e3,
             t0.elapsed().as_secs_f64() * 1e3
         );

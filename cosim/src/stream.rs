@@ -7,6 +7,10 @@
 //! it is full or a quarter of a second has passed; the writer formats it (same text as
 //! [`crate::output`]), writes it with one `write` of whole lines and flushes, then sends
 //! the empty chunk back for reuse. After the first few chunks nothing is allocated.
+//!
+//! Towards the end of the run the chunks get shorter (each at most as long as the rows
+//! still to come, see [`hand_over`]), so the writer formats the tail while the loop still
+//! steps, and what is left to format after the last step is at most [`MIN_ROWS`] rows.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -21,6 +25,8 @@ use crate::model::VarType;
 
 /// Rows per chunk.
 const CHUNK_ROWS: usize = 2048;
+/// Shortest chunk handed over before the last row (the most rows formatted after it).
+const MIN_ROWS: usize = 64;
 /// Longest time rows wait in the loop before they are handed to the writer.
 const MAX_DELAY: Duration = Duration::from_millis(250);
 
@@ -102,11 +108,28 @@ pub struct Streamer {
     writer: Option<JoinHandle<std::io::Result<()>>>,
     last_send: Instant,
     path: PathBuf,
+    /// Rows of the whole run.
+    total_rows: usize,
+}
+
+/// Whether a chunk of `rows` rows is handed to the writer when `remaining` rows are still
+/// to come: when it is full, or when it is at least [`MIN_ROWS`] long and as long as the
+/// rest of the run (chunk lengths halve towards the end, so the last step leaves at most
+/// [`MIN_ROWS`] rows to format).
+#[inline]
+fn hand_over(rows: usize, remaining: usize) -> bool {
+    rows >= CHUNK_ROWS || (rows >= MIN_ROWS && rows >= remaining)
 }
 
 impl Streamer {
-    /// Create `path` (and its folder), write the header and start the writer thread.
-    pub fn start(path: &Path, names: &[String], kinds: Vec<Kind>) -> Result<Streamer> {
+    /// Create `path` (and its folder), write the header and start the writer thread for a
+    /// run of `total_rows` rows.
+    pub fn start(
+        path: &Path,
+        names: &[String],
+        kinds: Vec<Kind>,
+        total_rows: usize,
+    ) -> Result<Streamer> {
         if let Some(dir) = path.parent()
             && !dir.as_os_str().is_empty()
         {
@@ -142,6 +165,7 @@ impl Streamer {
             writer: Some(writer),
             last_send: Instant::now(),
             path: path.to_path_buf(),
+            total_rows,
         })
     }
 
@@ -151,11 +175,11 @@ impl Streamer {
         &mut self.chunk
     }
 
-    /// After a row: hand the chunk over when it is full or old. `k` is the row index
-    /// (the clock is read every 64 rows only).
+    /// After a row: hand the chunk over when it is full ([`hand_over`]) or old. `k` is
+    /// the row index (the clock is read every 64 rows only).
     #[inline]
     pub fn row_done(&mut self, k: usize) {
-        if self.chunk.rows >= CHUNK_ROWS
+        if hand_over(self.chunk.rows, self.total_rows.saturating_sub(k + 1))
             || (k.is_multiple_of(64)
                 && self.chunk.rows > 0
                 && self.last_send.elapsed() >= MAX_DELAY)
@@ -237,4 +261,80 @@ fn writer(
         let _ = back.try_send(c);
     }
     w.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Row by row over runs of many lengths: every chunk is at most CHUNK_ROWS long, the
+    /// rows left for `finish` are at most MIN_ROWS (or the whole run when it is shorter),
+    /// and the tapering costs at most one hand-over per halving from CHUNK_ROWS to MIN_ROWS
+    /// (plus one) over the full chunks.
+    #[test]
+    fn the_tail_left_after_the_last_row_is_short() {
+        let halvings = (CHUNK_ROWS / MIN_ROWS).ilog2() as usize;
+        for total in [1, 63, 64, 65, 1000, 2047, 2048, 2049, 4096, 5000, 72_001] {
+            let (mut rows, mut sends, mut longest) = (0, 0, 0);
+            for k in 0..total {
+                rows += 1;
+                if hand_over(rows, total - (k + 1)) {
+                    longest = longest.max(rows);
+                    sends += 1;
+                    rows = 0;
+                }
+            }
+            assert!(longest <= CHUNK_ROWS, "{total}");
+            assert!(rows <= MIN_ROWS.min(total), "{total} rows: {rows} left");
+            assert!(
+                sends <= total / CHUNK_ROWS + halvings + 2,
+                "{total}: {sends} sends"
+            );
+        }
+    }
+
+    /// The streamed CSV of a run of 5000 rows (header, Reals, an Integer, a Boolean, a
+    /// String) is the text the one-shot writer (`output`) makes of the same rows.
+    #[test]
+    fn the_streamed_csv_is_the_written_csv() {
+        use crate::recording::{Column, Recording};
+        let n = 5000;
+        let time: Vec<f64> = (0..n).map(|k| k as f64 * 0.05).collect();
+        let mut text = Column::with_rows(VarType::String, n);
+        for k in 0..n {
+            text.set_string(k, if k % 700 < 350 { "a" } else { "b, c" });
+        }
+        let rec = Recording {
+            names: vec!["x".into(), "i".into(), "b".into(), "s".into()],
+            time: time.clone(),
+            columns: vec![
+                Column::Real(time.iter().map(|t| (t * 1.3).sin() / 3.0).collect()),
+                Column::Integer((0..n).map(|k| k as i32 - 2500).collect()),
+                Column::Boolean((0..n).map(|k| k % 3 == 0).collect()),
+                text,
+            ],
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let streamed = dir.path().join("streamed.csv");
+        let kinds = vec![Kind::Real, Kind::Integer, Kind::Boolean, Kind::String];
+        let mut st = Streamer::start(&streamed, &rec.names, kinds, n).unwrap();
+        for k in 0..n {
+            let c = st.chunk();
+            c.begin_row(rec.time[k]);
+            for col in &rec.columns {
+                match col {
+                    Column::String { .. } => c.text(col.get_str(k).unwrap()),
+                    _ => c.num(col.get(k)),
+                }
+            }
+            st.row_done(k);
+        }
+        st.finish().unwrap();
+        let written = dir.path().join("written.csv");
+        crate::output::write_csv(&rec, &written).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&streamed).unwrap(),
+            std::fs::read_to_string(&written).unwrap()
+        );
+    }
 }

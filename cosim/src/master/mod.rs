@@ -60,6 +60,8 @@ pub struct Timings {
     pub init: Duration,
     /// The stepping loop.
     pub run: Duration,
+    /// Waiting for the CSV writer after the loop (the rows it had not written yet).
+    pub csv_tail: Duration,
 }
 
 /// The result of a run that got as far as initialization.
@@ -145,6 +147,7 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
                 .iter()
                 .map(|n| Kind::of(sys.node_type(*n)))
                 .collect(),
+            sys.n_steps + 1,
         )?),
         None => None,
     };
@@ -176,7 +179,9 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     }
     let run_time = t2.elapsed();
     m.terminate();
+    let t3 = Instant::now();
     let streamed = m.streamer.take().map(Streamer::finish);
+    let csv_tail = t3.elapsed();
     let mut recording = m.recording;
     recording.truncate(rows);
     // Instances are freed before their FMUs unload and remove the unpacked files.
@@ -194,6 +199,7 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
             load,
             init: init_time,
             run: run_time,
+            csv_tail,
         },
         unload,
     })

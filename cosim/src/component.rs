@@ -55,52 +55,133 @@ impl std::fmt::Debug for Unload {
 
 /// Open the FMUs (one unpacked archive, parsed description and loaded binary per file;
 /// none for isolated components, whose worker opens its own) and instantiate every
-/// component, in order, each with a logger from `logger`.
+/// component, each with a logger from `logger`.
+///
+/// The opening (unzip, modelDescription, dlopen) of the distinct files and the start of
+/// the isolated workers run in parallel, on at most as many threads as there are cores;
+/// the local instances are then made in file order. Errors are those of a run in file
+/// order: the first component that fails is reported (files after it may have been
+/// opened meanwhile; they are closed again).
 pub fn instantiate(
     sys: &System,
     logging_on: bool,
     logger: fn() -> Logger,
 ) -> Result<(Opened, Vec<Handle>)> {
+    // What to open: each distinct local file once (at its first component), each
+    // isolated component on its own.
+    let mut files: Vec<usize> = Vec::new();
+    let mut file_of = Vec::with_capacity(sys.components.len());
+    for (ci, c) in sys.components.iter().enumerate() {
+        file_of.push(if c.isolate {
+            None
+        } else {
+            match files.iter().position(|&f| sys.components[f].fmu == c.fmu) {
+                Some(i) => Some(i),
+                None => {
+                    files.push(ci);
+                    Some(files.len() - 1)
+                }
+            }
+        });
+    }
+    // Isolated workers are started from this thread: a worker dies with the thread
+    // that started it (PR_SET_PDEATHSIG), so never from a short-lived one.
+    let (opened, workers) = parallel_map(
+        &files,
+        |&ci| {
+            let c = &sys.components[ci];
+            let opts = OpenOptions {
+                preload: c.preload.clone(),
+                ..OpenOptions::default()
+            };
+            Fmu::open(&c.fmu, &opts)
+                .with_context(|| format!("{}: cannot load {}", c.name, c.fmu.display()))
+        },
+        || {
+            sys.components
+                .iter()
+                .filter(|c| c.isolate)
+                .map(|c| {
+                    isolated::Instance::spawn(
+                        &c.fmu,
+                        &c.name,
+                        false,
+                        logging_on,
+                        logger(),
+                        &isolated::SpawnOptions {
+                            preload: c.preload.clone(),
+                            ..isolated::SpawnOptions::default()
+                        },
+                    )
+                    .map(Box::new)
+                    .with_context(|| instantiate_failed(c))
+                })
+                .collect::<Vec<_>>()
+        },
+    );
+    let (mut opened, mut workers) = (opened.into_iter(), workers.into_iter());
+    // In file order: take each component's opening, fail at the first error.
     let mut fmus: Opened = Vec::new();
     let mut handles = Vec::new();
-    for c in &sys.components {
-        let context = || format!("{}: fmi2Instantiate failed for {}", c.name, c.fmu.display());
-        if c.isolate {
-            let inst = isolated::Instance::spawn(
-                &c.fmu,
-                &c.name,
-                false,
-                logging_on,
-                logger(),
-                &isolated::SpawnOptions {
-                    preload: c.preload.clone(),
-                    ..isolated::SpawnOptions::default()
-                },
-            )
-            .with_context(context)?;
-            handles.push(Handle::Isolated(Box::new(inst)));
-            continue;
-        }
-        let i = match fmus.iter().position(|(p, _)| *p == c.fmu) {
-            Some(i) => i,
+    for (ci, c) in sys.components.iter().enumerate() {
+        let i = match file_of[ci] {
             None => {
-                let opts = OpenOptions {
-                    preload: c.preload.clone(),
-                    ..OpenOptions::default()
-                };
-                let fmu = Fmu::open(&c.fmu, &opts)
-                    .with_context(|| format!("{}: cannot load {}", c.name, c.fmu.display()))?;
+                let inst = workers.next().expect("one worker per isolated component")?;
+                handles.push(Handle::Isolated(inst));
+                continue;
+            }
+            Some(i) if i < fmus.len() => i,
+            Some(i) => {
+                let fmu = opened.next().expect("one opening per file")?;
                 fmus.push((c.fmu.clone(), fmu));
-                fmus.len() - 1
+                i
             }
         };
         let inst = fmus[i]
             .1
             .instantiate(&c.name, false, logging_on, logger())
-            .with_context(context)?;
+            .with_context(|| instantiate_failed(c))?;
         handles.push(Handle::Local(inst));
     }
     Ok((fmus, handles))
+}
+
+fn instantiate_failed(c: &crate::system::Component) -> String {
+    format!("{}: fmi2Instantiate failed for {}", c.name, c.fmu.display())
+}
+
+/// `f` of every item, in order, on at most as many threads as there are cores, and
+/// `meanwhile` on the caller's thread (which then takes its share of the items).
+fn parallel_map<T: Sync, R: Send, M>(
+    items: &[T],
+    f: impl Fn(&T) -> R + Sync,
+    meanwhile: impl FnOnce() -> M,
+) -> (Vec<R>, M) {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, std::num::NonZeroUsize::get)
+        .min(items.len());
+    if threads <= 1 {
+        let m = meanwhile();
+        return (items.iter().map(f).collect(), m);
+    }
+    let per = items.len().div_ceil(threads);
+    let f = &f;
+    std::thread::scope(|s| {
+        let mut chunks = items.chunks(per);
+        let mine = chunks.next().unwrap_or(&[]);
+        let others: Vec<_> = chunks
+            .map(|chunk| s.spawn(move || chunk.iter().map(f).collect::<Vec<R>>()))
+            .collect();
+        let m = meanwhile();
+        let mut out: Vec<R> = mine.iter().map(f).collect();
+        for h in others {
+            match h.join() {
+                Ok(r) => out.extend(r),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        }
+        (out, m)
+    })
 }
 
 /// One component's instance.

@@ -153,6 +153,38 @@ fn an_initialization_error_names_the_phase() {
     assert!(out.recording.time.is_empty());
 }
 
+/// The FMUs are opened in parallel, but a load error is that of opening them in file
+/// order: of two components whose libraries cannot be loaded (a preload that is no shared
+/// library), the first in the file is reported, every time.
+#[test]
+fn a_load_error_names_the_first_failing_component() {
+    cosim::logging::init(0);
+    let d = tempfile::tempdir().unwrap();
+    for bad in ["bad1.so", "bad2.so"] {
+        std::fs::write(d.path().join(bad), "not a shared library").unwrap();
+    }
+    let second = d.path().join("F2.fmu");
+    std::fs::copy(fmu_dir().join("FaultInjector.fmu"), &second).unwrap();
+    let toml = format!(
+        "stop = 1.0\nstep = 0.05\n\
+         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\n\
+         [[components]]\nname = \"B\"\nfmu = \"FaultInjector.fmu\"\npreload = [{:?}]\n\
+         [[components]]\nname = \"C\"\nfmu = {:?}\npreload = [{:?}]\n",
+        d.path().join("bad1.so"),
+        second,
+        d.path().join("bad2.so"),
+    );
+    let sys = load(&toml, &Overrides::default());
+    for _ in 0..5 {
+        let e = format!(
+            "{:#}",
+            master::run(&sys, &RunOptions::default()).unwrap_err()
+        );
+        assert!(e.starts_with("B: cannot load "), "{e}");
+        assert!(e.contains("bad1.so") && !e.contains("bad2.so"), "{e}");
+    }
+}
+
 #[test]
 fn one_hour_of_the_plant() {
     // Speed is measured by the `one_hour` bench; here the hour's result: the step from

@@ -7,7 +7,7 @@
 use std::collections::HashMap;
 
 use super::{Comp, Machine};
-use crate::model::VarType;
+use crate::model::{Causality, VarType};
 use crate::recording::{Column, Recording};
 use crate::signal;
 use crate::stream::Streamer;
@@ -88,12 +88,70 @@ pub(super) fn bufs(ty: VarType, n: usize) -> (Vec<f64>, Vec<i32>, Vec<String>) {
     }
 }
 
+/// The plan of a run: what the exchange gets and sets per level, where each recorded
+/// column comes from, and the buffers for it all.
+pub(super) struct Plan {
+    pub(super) levels: Vec<Level>,
+    pub(super) slots: Slots,
+    pub(super) recs: Vec<Rec>,
+    pub(super) rec_sources: Vec<(usize, RecSource)>,
+    pub(super) rec_sigs: Vec<(usize, usize, usize, signal::Interpolation)>,
+}
+
+/// Whether recorded node `n` can be read with the exchange's get of its component
+/// instead of after the sets: an output whose ModelStructure `dependencies` are given and
+/// name no input cannot change when inputs are set (FMI 2.0 §2.2.8), provided the
+/// exchange sets nothing but inputs into its component (a tunable parameter set from a
+/// signal may change any output).
+fn readable_before_sets(sys: &System, n: Node) -> bool {
+    let Node::Fmu { comp, var } = n else {
+        return false;
+    };
+    let info = &sys.components[comp].info;
+    info.variables[var].causality == Causality::Output
+        && info.feedthrough.get(&var).is_some_and(Vec::is_empty)
+        && sys
+            .connections
+            .iter()
+            .filter(|c| c.to_comp == comp)
+            .all(|c| info.variables[c.to_var].causality == Causality::Input)
+}
+
 impl<'s> Machine<'s> {
     pub(super) fn new(
         sys: &'s System,
         comps: Vec<Comp>,
         streamer: Option<Streamer>,
     ) -> Machine<'s> {
+        let plan = Plan::new(sys);
+        let rows = sys.n_steps + 1;
+        let columns = sys
+            .record
+            .iter()
+            .map(|n| Column::with_rows(sys.node_type(*n), rows))
+            .collect();
+        let recording = Recording {
+            names: sys.record.iter().map(|n| sys.node_name(*n)).collect(),
+            time: (0..rows).map(|k| sys.time(k)).collect(),
+            columns,
+        };
+        Machine {
+            sys,
+            comps,
+            levels: plan.levels,
+            slots: plan.slots,
+            cursors: vec![signal::Cursor::default(); sys.signals.len()],
+            recs: plan.recs,
+            rec_sources: plan.rec_sources,
+            rec_sigs: plan.rec_sigs,
+            recording,
+            streamer,
+        }
+    }
+}
+
+impl Plan {
+    pub(super) fn new(sys: &System) -> Plan {
         let vr_of = |n: Node| match n {
             Node::Fmu { comp, var } => sys.components[comp].info.variables[var].vr,
             Node::Signal { .. } => unreachable!("signals have no value reference"),
@@ -108,23 +166,36 @@ impl<'s> Machine<'s> {
             VarType::Boolean => 2,
             VarType::String => 3,
         };
+        // Recorded outputs that the first get of their component and type reads too.
+        let sources: Vec<Node> = sys
+            .schedule
+            .levels
+            .iter()
+            .flat_map(|l| l.gets.iter().copied())
+            .collect();
+        let mut extra: Vec<Node> = Vec::new();
+        for &n in &sys.record {
+            if readable_before_sets(sys, n) && !sources.contains(&n) && !extra.contains(&n) {
+                extra.push(n);
+            }
+        }
         let mut levels = Vec::new();
         for lv in &sys.schedule.levels {
             let mut gets: Vec<Get> = Vec::new();
             let mut sig_gets: Vec<SigGet> = Vec::new();
             for ci in 0..sys.components.len() {
                 for ty in TYPES {
-                    let nodes: Vec<Node> = lv
-                        .gets
-                        .iter()
-                        .copied()
-                        .filter(|n| {
-                            matches!(n, Node::Fmu { comp, .. } if *comp == ci) && access(*n) == ty
-                        })
-                        .collect();
+                    let of_this = |n: &Node| {
+                        matches!(n, Node::Fmu { comp, .. } if *comp == ci) && access(*n) == ty
+                    };
+                    let mut nodes: Vec<Node> = lv.gets.iter().copied().filter(of_this).collect();
                     if nodes.is_empty() {
                         continue;
                     }
+                    // The first get of this component and type also reads its recorded
+                    // outputs that do not depend on inputs.
+                    nodes.extend(extra.iter().copied().filter(of_this));
+                    extra.retain(|n| !of_this(n));
                     let k = counter(ty);
                     let first = count[k];
                     let mut vrs = Vec::new();
@@ -195,7 +266,6 @@ impl<'s> Machine<'s> {
 
         // Recording: from the exchange's slots where the value was read anyway, else
         // batched per component and type.
-        let rows = sys.n_steps + 1;
         let mut recs: Vec<Rec> = Vec::new();
         let mut rec_sources = Vec::new();
         let mut rec_sigs = Vec::new();
@@ -235,19 +305,7 @@ impl<'s> Machine<'s> {
         for r in &mut recs {
             (r.buf_r, r.buf_i, r.buf_s) = bufs(r.ty, r.vrs.len());
         }
-        let columns = sys
-            .record
-            .iter()
-            .map(|n| Column::with_rows(sys.node_type(*n), rows))
-            .collect();
-        let recording = Recording {
-            names: sys.record.iter().map(|n| sys.node_name(*n)).collect(),
-            time: (0..rows).map(|k| sys.time(k)).collect(),
-            columns,
-        };
-        Machine {
-            sys,
-            comps,
+        Plan {
             levels,
             slots: Slots {
                 r: vec![0.0; count[0]],
@@ -255,12 +313,144 @@ impl<'s> Machine<'s> {
                 b: vec![0; count[2]],
                 s: vec![String::new(); count[3]],
             },
-            cursors: vec![signal::Cursor::default(); sys.signals.len()],
             recs,
             rec_sources,
             rec_sigs,
-            recording,
-            streamer,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::ModelInfo;
+    use crate::system::{Overrides, Source};
+
+    /// A model with a direct feedthrough: y depends on the input u, w has no
+    /// `dependencies` attribute (so it depends on every input), z and the Integer n
+    /// declare `dependencies=""`.
+    const FEEDTHROUGH: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Ft" guid="{1}">
+  <CoSimulation modelIdentifier="Ft"/>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="10" causality="input" variability="continuous"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="11" causality="output" variability="continuous" initial="calculated"><Real/></ScalarVariable>
+    <ScalarVariable name="w" valueReference="12" causality="output" variability="continuous" initial="calculated"><Real/></ScalarVariable>
+    <ScalarVariable name="z" valueReference="13" causality="output" variability="continuous" initial="calculated"><Real/></ScalarVariable>
+    <ScalarVariable name="n" valueReference="14" causality="output" variability="discrete" initial="calculated"><Integer/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="2" dependencies="1"/><Unknown index="3"/><Unknown index="4" dependencies=""/><Unknown index="5" dependencies=""/></Outputs>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+    /// The plan of the system `toml`, its FMU files (empty files in a temporary folder)
+    /// described by the committed descriptions of ArmPlant and PrcController, and by
+    /// [`FEEDTHROUGH`] for any other name.
+    fn plan(toml: &str) -> (System, Plan) {
+        let dir = tempfile::tempdir().unwrap();
+        for f in ["ArmPlant.fmu", "PrcController.fmu", "Ft.fmu"] {
+            std::fs::write(dir.path().join(f), b"").unwrap();
+        }
+        let load = |p: &std::path::Path| -> anyhow::Result<ModelInfo> {
+            let name = p.file_name().unwrap().to_string_lossy();
+            ModelInfo::from_xml(match &*name {
+                "ArmPlant.fmu" => include_str!("../../../modelDescription/ArmPlant.xml"),
+                "PrcController.fmu" => include_str!("../../../modelDescription/PrcController.xml"),
+                _ => FEEDTHROUGH,
+            })
+        };
+        let src = Source {
+            name: "test.toml".into(),
+            text: toml,
+            base_dir: dir.path().to_path_buf(),
+        };
+        let sys = crate::system::load(&src, &Overrides::default(), &load)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let plan = Plan::new(&sys);
+        (sys, plan)
+    }
+
+    /// FMI calls per communication point: the exchange's gets and sets, the reads of
+    /// the recording, one fmi2DoStep per component.
+    fn calls_per_step(sys: &System, p: &Plan) -> usize {
+        let exchange: usize = p.levels.iter().map(|l| l.gets.len() + l.sets.len()).sum();
+        exchange + p.recs.len() + sys.components.len()
+    }
+
+    fn vr(sys: &System, name: &str) -> u32 {
+        let (c, v) = name.split_once('.').unwrap();
+        let comp = sys.components.iter().find(|k| k.name == c).unwrap();
+        comp.info.variables.iter().find(|x| x.name == v).unwrap().vr
+    }
+
+    /// The default system: PrcController's recorded r1, r2, mu1, mu2 (dependencies="")
+    /// join the get of u1, u2, and ArmPlant's y1, y2 are read once for both; only
+    /// qp_status (Integer, no Integer get in the exchange) is read on its own: 7 calls per
+    /// step (2 gets, 2 sets, 1 read, 2 steps) where reading all recorded non-connection
+    /// variables after the sets takes 8.
+    #[test]
+    fn outputs_without_dependencies_join_the_exchange_get() {
+        let text = include_str!("../../../systems/arm_prc.toml").replace("../target/fmu/", "");
+        let (sys, p) = plan(&text);
+        let gets: Vec<&Get> = p.levels.iter().flat_map(|l| &l.gets).collect();
+        let ctrl = gets
+            .iter()
+            .find(|g| sys.components[g.comp].name == "PrcController")
+            .unwrap();
+        let names = ["u1", "u2", "r1", "r2", "mu1", "mu2"];
+        let want: Vec<u32> = names
+            .iter()
+            .map(|n| vr(&sys, &format!("PrcController.{n}")))
+            .collect();
+        assert_eq!(ctrl.vrs, want);
+        assert_eq!(p.recs.len(), 1);
+        assert_eq!(p.recs[0].ty, VarType::Integer);
+        assert_eq!(p.recs[0].vrs, [vr(&sys, "PrcController.qp_status")]);
+        assert_eq!(calls_per_step(&sys, &p), 7);
+    }
+
+    /// Outputs that may depend on an input (w has no `dependencies`) are read after the
+    /// sets, so they show the value the new input gives them; y, read for its connection,
+    /// takes z (dependencies="") along; n, an Integer without an Integer get in the
+    /// exchange, is read on its own after the sets.
+    #[test]
+    fn outputs_that_may_depend_on_inputs_are_read_after_the_sets() {
+        let (sys, p) = plan(
+            "stop = 1.0\nstep = 0.1\n\
+             connections = [\"ArmPlant.y1 -> Ft.u\", \"Ft.y -> ArmPlant.u1\"]\n\
+             record = [\"Ft.y\", \"Ft.w\", \"Ft.z\", \"Ft.n\", \"ArmPlant.y2\"]\n\
+             [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\n\
+             [[components]]\nname = \"Ft\"\nfmu = \"Ft.fmu\"\n",
+        );
+        // Level 0: ArmPlant's y1 (and the recorded y2 with it), set Ft.u; level 1: Ft.y
+        // (and z with it), set ArmPlant.u1.
+        assert_eq!(p.levels.len(), 2);
+        let vrs = |l: usize| -> Vec<Vec<u32>> {
+            p.levels[l].gets.iter().map(|g| g.vrs.clone()).collect()
+        };
+        assert_eq!(
+            vrs(0),
+            [vec![vr(&sys, "ArmPlant.y1"), vr(&sys, "ArmPlant.y2")]]
+        );
+        assert_eq!(vrs(1), [vec![vr(&sys, "Ft.y"), vr(&sys, "Ft.z")]]);
+        // After the sets: w (Real) and n (Integer).
+        let after: Vec<(VarType, Vec<u32>)> =
+            p.recs.iter().map(|r| (r.ty, r.vrs.clone())).collect();
+        assert_eq!(
+            after,
+            [
+                (VarType::Real, vec![vr(&sys, "Ft.w")]),
+                (VarType::Integer, vec![vr(&sys, "Ft.n")]),
+            ]
+        );
+        // Every recorded column has one source: y, z, y2 from slots, w and n read.
+        let slots = p
+            .rec_sources
+            .iter()
+            .filter(|(_, s)| matches!(s, RecSource::Slot(..)))
+            .count();
+        assert_eq!((slots, p.rec_sources.len()), (3, 5));
+        assert_eq!(calls_per_step(&sys, &p), 2 + 2 + 2 + 2);
     }
 }

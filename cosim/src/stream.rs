@@ -136,6 +136,14 @@ impl Streamer {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("cannot create {}", dir.display()))?;
         }
+        // The previous run's CSV is unlinked while still open here, and closed by the writer
+        // thread: the kernel then frees its pages (milliseconds for some megabytes) there,
+        // beside the run, instead of in a truncating create here.
+        let previous = File::open(path).ok();
+        if previous.is_some() {
+            // Where it cannot be removed, the create below truncates it.
+            let _ = std::fs::remove_file(path);
+        }
         let file =
             File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
         let mut w = BufWriter::with_capacity(1 << 16, file);
@@ -152,7 +160,10 @@ impl Streamer {
         let (to_loop, back) = sync_channel::<Chunk>(4);
         let writer = std::thread::Builder::new()
             .name("csv-writer".into())
-            .spawn(move || writer(w, kinds, from_loop, to_loop))
+            .spawn(move || {
+                drop(previous);
+                writer(w, kinds, from_loop, to_loop)
+            })
             .context("cannot start the CSV writer thread")?;
         Ok(Streamer {
             chunk: Chunk {
@@ -294,7 +305,8 @@ mod tests {
     }
 
     /// The streamed CSV of a run of 5000 rows (header, Reals, an Integer, a Boolean, a
-    /// String) is the text the one-shot writer (`output`) makes of the same rows.
+    /// String) is the text the one-shot writer (`output`) makes of the same rows, also
+    /// where a longer CSV of a previous run was in its place.
     #[test]
     fn the_streamed_csv_is_the_written_csv() {
         use crate::recording::{Column, Recording};
@@ -316,6 +328,7 @@ mod tests {
         };
         let dir = tempfile::tempdir().unwrap();
         let streamed = dir.path().join("streamed.csv");
+        std::fs::write(&streamed, "time,old\n0,1\n".repeat(100_000)).unwrap();
         let kinds = vec![Kind::Real, Kind::Integer, Kind::Boolean, Kind::String];
         let mut st = Streamer::start(&streamed, &rec.names, kinds, n).unwrap();
         for k in 0..n {

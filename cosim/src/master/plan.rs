@@ -98,6 +98,21 @@ pub(super) struct Plan {
     pub(super) rec_sigs: Vec<(usize, usize, usize, signal::Interpolation)>,
 }
 
+/// The recording of a run of `sys`: every row's time and a column per recorded variable,
+/// allocated for every row.
+pub(super) fn recording(sys: &System) -> Recording {
+    let rows = sys.n_steps + 1;
+    Recording {
+        names: sys.record.iter().map(|n| sys.node_name(*n)).collect(),
+        time: (0..rows).map(|k| sys.time(k)).collect(),
+        columns: sys
+            .record
+            .iter()
+            .map(|n| Column::with_rows(sys.node_type(*n), rows))
+            .collect(),
+    }
+}
+
 /// Whether recorded node `n` can be read with the exchange's get of its component
 /// instead of after the sets: an output whose ModelStructure `dependencies` are given and
 /// name no input cannot change when inputs are set (FMI 2.0 §2.2.8), provided the
@@ -118,23 +133,15 @@ fn readable_before_sets(sys: &System, n: Node) -> bool {
 }
 
 impl<'s> Machine<'s> {
+    /// The machine of `sys` with its instances, the CSV stream and the recording to fill
+    /// (see [`recording`]).
     pub(super) fn new(
         sys: &'s System,
         comps: Vec<Comp>,
         streamer: Option<Streamer>,
+        recording: Recording,
     ) -> Machine<'s> {
         let plan = Plan::new(sys);
-        let rows = sys.n_steps + 1;
-        let columns = sys
-            .record
-            .iter()
-            .map(|n| Column::with_rows(sys.node_type(*n), rows))
-            .collect();
-        let recording = Recording {
-            names: sys.record.iter().map(|n| sys.node_name(*n)).collect(),
-            time: (0..rows).map(|k| sys.time(k)).collect(),
-            columns,
-        };
         Machine {
             sys,
             comps,

@@ -27,7 +27,7 @@ use fmi2_host::{CallError, Logger, StepStatus};
 use crate::component::Handle;
 
 use crate::model::VarType;
-use crate::recording::{Column, Recording};
+use crate::recording::Recording;
 use crate::signal::{self, Values};
 use crate::stream::{Kind, Streamer};
 use crate::system::{Node, Period, System, Value};
@@ -35,6 +35,13 @@ use crate::system::{Node, Period, System, Value};
 mod plan;
 
 use plan::{Level, Rec, RecSource, Slots};
+
+/// One recorded value on its way to its column and the CSV.
+enum Cell<'a> {
+    Real(f64),
+    Integer(i32),
+    Text(&'a str),
+}
 
 /// How to run.
 #[derive(Clone, Debug, Default)]
@@ -236,10 +243,8 @@ struct Machine<'s> {
     slots: Slots,
     cursors: Vec<signal::Cursor>,
     recs: Vec<Rec>,
-    /// Per recorded column: where its value comes from (signal columns separately).
-    rec_sources: Vec<(usize, RecSource)>,
-    /// Recorded signal columns: (column index, signal, signal column, interpolation).
-    rec_sigs: Vec<(usize, usize, usize, signal::Interpolation)>,
+    /// Per recorded column, in order: where its value comes from.
+    rec_sources: Vec<RecSource>,
     recording: Recording,
     streamer: Option<Streamer>,
 }
@@ -380,58 +385,78 @@ impl<'s> Machine<'s> {
             };
             call(r.comp, res)?;
         }
-        let cols = &mut self.recording.columns;
-        for (c, src) in &self.rec_sources {
-            let col = &mut cols[*c];
-            match *src {
+        // Each value goes into its column and, in the same pass, into the CSV chunk.
+        let t = self.recording.time[k];
+        let mut chunk = self.streamer.as_mut().map(|st| {
+            let c = st.chunk();
+            c.begin_row(t);
+            c
+        });
+        let cols = self.recording.columns.iter_mut();
+        for (col, src) in cols.zip(&self.rec_sources) {
+            let cell = match *src {
                 RecSource::Slot(ty, slot) => match ty {
-                    VarType::Real => col.set_real(k, self.slots.r[slot]),
-                    VarType::Integer => col.set_integer(k, self.slots.i[slot]),
-                    VarType::Boolean => col.set_integer(k, self.slots.b[slot]),
-                    _ => col.set_string(k, &self.slots.s[slot]),
+                    VarType::Real => Cell::Real(self.slots.r[slot]),
+                    VarType::Integer => Cell::Integer(self.slots.i[slot]),
+                    VarType::Boolean => Cell::Integer(self.slots.b[slot]),
+                    _ => Cell::Text(&self.slots.s[slot]),
                 },
                 RecSource::Read(r, i) => {
                     let r = &self.recs[r];
                     match r.ty {
-                        VarType::Real => col.set_real(k, r.buf_r[i]),
-                        VarType::Integer | VarType::Boolean => col.set_integer(k, r.buf_i[i]),
-                        _ => col.set_string(k, &r.buf_s[i]),
+                        VarType::Real => Cell::Real(r.buf_r[i]),
+                        VarType::Integer | VarType::Boolean => Cell::Integer(r.buf_i[i]),
+                        _ => Cell::Text(&r.buf_s[i]),
+                    }
+                }
+                RecSource::Signal(sig, c, interp) => {
+                    let s = &sys.signals[sig];
+                    let row = self.cursors[sig].row_at(&s.table.times, t);
+                    match &s.data[c] {
+                        Some(Values::Real(v)) => {
+                            Cell::Real(signal::real_at(&s.table.times, v, row, t, interp))
+                        }
+                        Some(Values::Integer(v) | Values::Boolean(v)) => Cell::Integer(v[row]),
+                        Some(Values::String(v)) => Cell::Text(&v[row]),
+                        // No data: the column keeps what it holds.
+                        None => {
+                            if let Some(c) = &mut chunk {
+                                match col.get_str(k) {
+                                    Some(s) => c.text(s),
+                                    None => c.num(col.get(k)),
+                                }
+                            }
+                            continue;
+                        }
+                    }
+                }
+            };
+            match cell {
+                Cell::Real(x) => {
+                    col.set_real(k, x);
+                    if let Some(c) = &mut chunk {
+                        c.num(x);
+                    }
+                }
+                Cell::Integer(x) => {
+                    col.set_integer(k, x);
+                    if let Some(c) = &mut chunk {
+                        // Exact; a Boolean's CSV cell is 1 for any non-zero number.
+                        c.num(f64::from(x));
+                    }
+                }
+                Cell::Text(s) => {
+                    col.set_string(k, s);
+                    if let Some(c) = &mut chunk {
+                        c.text(s);
                     }
                 }
             }
         }
-        let t = self.recording.time[k];
-        for &(c, sig, col, interp) in &self.rec_sigs {
-            let s = &sys.signals[sig];
-            let row = self.cursors[sig].row_at(&s.table.times, t);
-            let column = &mut cols[c];
-            match &s.data[col] {
-                Some(Values::Real(v)) => {
-                    column.set_real(k, signal::real_at(&s.table.times, v, row, t, interp))
-                }
-                Some(Values::Integer(v) | Values::Boolean(v)) => column.set_integer(k, v[row]),
-                Some(Values::String(v)) => column.set_string(k, &v[row]),
-                None => {}
-            }
+        if let Some(st) = &mut self.streamer {
+            st.row_done(k);
         }
         Ok(())
-    }
-
-    /// Hand row `k` to the CSV stream.
-    #[inline]
-    fn stream_row(&mut self, k: usize) {
-        let Some(st) = &mut self.streamer else {
-            return;
-        };
-        let c = st.chunk();
-        c.begin_row(self.recording.time[k]);
-        for col in &self.recording.columns {
-            match col {
-                Column::String { .. } => c.text(col.get_str(k).unwrap_or("")),
-                _ => c.num(col.get(k)),
-            }
-        }
-        st.row_done(k);
     }
 
     /// The stepping loop; on failure or interrupt, the number of complete rows and the
@@ -450,7 +475,6 @@ impl<'s> Machine<'s> {
             let t = sys.time(k);
             self.exchange(t).map_err(|f| Stop::Failed(k, t, f))?;
             self.record(k).map_err(|f| Stop::Failed(k, t, f))?;
-            self.stream_row(k);
             if k == n {
                 break;
             }

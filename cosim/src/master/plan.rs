@@ -61,6 +61,8 @@ pub(super) enum RecSource {
     Slot(VarType, usize),
     /// A batched read (`Rec`), position `i` of its buffer.
     Read(usize, usize),
+    /// A signal column: (signal, its column, interpolation).
+    Signal(usize, usize, signal::Interpolation),
 }
 
 /// A batched read of recorded variables of one component that are no connection source.
@@ -94,8 +96,8 @@ pub(super) struct Plan {
     pub(super) levels: Vec<Level>,
     pub(super) slots: Slots,
     pub(super) recs: Vec<Rec>,
-    pub(super) rec_sources: Vec<(usize, RecSource)>,
-    pub(super) rec_sigs: Vec<(usize, usize, usize, signal::Interpolation)>,
+    /// Per recorded column, in order: where its value comes from.
+    pub(super) rec_sources: Vec<RecSource>,
 }
 
 /// The recording of a run of `sys`: every row's time and a column per recorded variable,
@@ -150,7 +152,6 @@ impl<'s> Machine<'s> {
             cursors: vec![signal::Cursor::default(); sys.signals.len()],
             recs: plan.recs,
             rec_sources: plan.rec_sources,
-            rec_sigs: plan.rec_sigs,
             recording,
             streamer,
         }
@@ -275,11 +276,9 @@ impl Plan {
         // batched per component and type.
         let mut recs: Vec<Rec> = Vec::new();
         let mut rec_sources = Vec::new();
-        let mut rec_sigs = Vec::new();
-        for (k, n) in sys.record.iter().enumerate() {
+        for n in &sys.record {
             match *n {
-                Node::Signal { sig, col } => rec_sigs.push((
-                    k,
+                Node::Signal { sig, col } => rec_sources.push(RecSource::Signal(
                     sig,
                     col,
                     sys.signals[sig].interpolation_of(col, sys, sig),
@@ -287,7 +286,7 @@ impl Plan {
                 Node::Fmu { comp, .. } => {
                     let ty = access(*n);
                     if let Some(&slot) = slot_of.get(n) {
-                        rec_sources.push((k, RecSource::Slot(ty, slot)));
+                        rec_sources.push(RecSource::Slot(ty, slot));
                         continue;
                     }
                     let r = match recs.iter().position(|r| r.comp == comp && r.ty == ty) {
@@ -305,7 +304,7 @@ impl Plan {
                         }
                     };
                     recs[r].vrs.push(vr_of(*n));
-                    rec_sources.push((k, RecSource::Read(r, recs[r].vrs.len() - 1)));
+                    rec_sources.push(RecSource::Read(r, recs[r].vrs.len() - 1));
                 }
             }
         }
@@ -322,7 +321,6 @@ impl Plan {
             },
             recs,
             rec_sources,
-            rec_sigs,
         }
     }
 }
@@ -455,7 +453,7 @@ mod tests {
         let slots = p
             .rec_sources
             .iter()
-            .filter(|(_, s)| matches!(s, RecSource::Slot(..)))
+            .filter(|s| matches!(s, RecSource::Slot(..)))
             .count();
         assert_eq!((slots, p.rec_sources.len()), (3, 5));
         assert_eq!(calls_per_step(&sys, &p), 2 + 2 + 2 + 2);

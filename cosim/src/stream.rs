@@ -55,28 +55,42 @@ impl Kind {
     }
 }
 
-/// Rows on their way to the writer.
-#[derive(Default)]
+/// Rows on their way to the writer. The time and number buffers have the length of a
+/// full chunk from the start: a cell is a store at a counter, not a push.
 pub struct Chunk {
     rows: usize,
     time: Vec<f64>,
     nums: Vec<f64>,
+    nnum: usize,
     strs: Vec<String>,
     nstr: usize,
 }
 
 impl Chunk {
+    /// An empty chunk for rows of `columns` cells.
+    fn new(columns: usize) -> Chunk {
+        Chunk {
+            rows: 0,
+            time: vec![0.0; CHUNK_ROWS],
+            nums: vec![0.0; CHUNK_ROWS * columns],
+            nnum: 0,
+            strs: Vec::new(),
+            nstr: 0,
+        }
+    }
+
     /// Start a row at time `t`.
     #[inline]
     pub fn begin_row(&mut self, t: f64) {
-        self.time.push(t);
+        self.time[self.rows] = t;
         self.rows += 1;
     }
 
     /// A numeric cell of the current row.
     #[inline]
     pub fn num(&mut self, x: f64) {
-        self.nums.push(x);
+        self.nums[self.nnum] = x;
+        self.nnum += 1;
     }
 
     /// A String cell of the current row (copied into a reused buffer).
@@ -94,8 +108,7 @@ impl Chunk {
 
     fn clear(&mut self) {
         self.rows = 0;
-        self.time.clear();
-        self.nums.clear();
+        self.nnum = 0;
         self.nstr = 0;
     }
 }
@@ -110,6 +123,8 @@ pub struct Streamer {
     path: PathBuf,
     /// Rows of the whole run.
     total_rows: usize,
+    /// Cells per row.
+    columns: usize,
 }
 
 /// Whether a chunk of `rows` rows is handed to the writer when `remaining` rows are still
@@ -166,11 +181,8 @@ impl Streamer {
             })
             .context("cannot start the CSV writer thread")?;
         Ok(Streamer {
-            chunk: Chunk {
-                time: Vec::with_capacity(CHUNK_ROWS),
-                nums: Vec::with_capacity(CHUNK_ROWS * names.len()),
-                ..Chunk::default()
-            },
+            chunk: Chunk::new(names.len()),
+            columns: names.len(),
             to_writer: Some(to_writer),
             back,
             writer: Some(writer),
@@ -200,11 +212,10 @@ impl Streamer {
     }
 
     fn send(&mut self) {
-        let next = self.back.try_recv().unwrap_or_else(|_| Chunk {
-            time: Vec::with_capacity(CHUNK_ROWS),
-            nums: Vec::with_capacity(self.chunk.nums.capacity()),
-            ..Chunk::default()
-        });
+        let next = self
+            .back
+            .try_recv()
+            .unwrap_or_else(|_| Chunk::new(self.columns));
         let full = std::mem::replace(&mut self.chunk, next);
         if let Some(tx) = &self.to_writer {
             // A writer that stopped (I/O error) is reported by `finish`.

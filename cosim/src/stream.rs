@@ -152,8 +152,9 @@ impl Streamer {
                 .with_context(|| format!("cannot create {}", dir.display()))?;
         }
         // The previous run's CSV is unlinked while still open here, and closed by the writer
-        // thread: the kernel then frees its pages (milliseconds for some megabytes) there,
-        // beside the run, instead of in a truncating create here.
+        // thread after the first chunk: the kernel then frees its pages (milliseconds for
+        // some megabytes) there, beside the stepping, instead of in a truncating create
+        // here (or beside the initialization, which the recording's thread runs beside).
         let previous = File::open(path).ok();
         if previous.is_some() {
             // Where it cannot be removed, the create below truncates it.
@@ -175,10 +176,7 @@ impl Streamer {
         let (to_loop, back) = sync_channel::<Chunk>(4);
         let writer = std::thread::Builder::new()
             .name("csv-writer".into())
-            .spawn(move || {
-                drop(previous);
-                writer(w, kinds, from_loop, to_loop)
-            })
+            .spawn(move || writer(w, previous, kinds, from_loop, to_loop))
             .context("cannot start the CSV writer thread")?;
         Ok(Streamer {
             chunk: Chunk::new(names.len()),
@@ -238,8 +236,11 @@ impl Streamer {
     }
 }
 
+/// The writer thread: formats and writes each chunk as it comes; closes `previous` (the
+/// unlinked CSV of the previous run) after the first.
 fn writer(
     mut w: BufWriter<File>,
+    mut previous: Option<File>,
     kinds: Vec<Kind>,
     rx: Receiver<Chunk>,
     back: SyncSender<Chunk>,
@@ -281,7 +282,9 @@ fn writer(
         line.clear();
         c.clear();
         let _ = back.try_send(c);
+        drop(previous.take());
     }
+    drop(previous);
     w.flush()
 }
 

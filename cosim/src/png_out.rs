@@ -22,9 +22,10 @@ pub enum Compression {
 }
 
 /// zlib level of [`Compression::Fast`]: on the run plot (1400×950, flat colours and
-/// anti-aliased text) unfiltered rows at level 2 take 3–4 ms and 150 kB, against 20+ ms
-/// and 127 kB for adaptive filters at level 6, and 730 kB for the png crate's own fast
-/// mode (fdeflate).
+/// anti-aliased text) unfiltered rows at level 2 take 3–4 ms on one core and 141 kB,
+/// against 3.4 ms and 180 kB at level 1, 5.0 ms and 134 kB at level 3, 5.6 ms and 280 kB
+/// for the RLE strategy, 20+ ms and 127 kB for adaptive filters at level 6, and 730 kB for
+/// the png crate's own fast mode (fdeflate).
 const FAST_LEVEL: u32 = 2;
 
 /// The zlib header zlib itself writes for levels 2–5 (deflate, 32 kB window, FLEVEL 1;

@@ -27,7 +27,7 @@ use fmi2_host::{CallError, Logger, StepStatus};
 use crate::component::Handle;
 
 use crate::model::VarType;
-use crate::recording::{Column, Recording};
+use crate::recording::Recording;
 use crate::signal::{self, Values};
 use crate::stream::{Kind, Streamer};
 use crate::system::{Node, Period, System, Value};
@@ -35,6 +35,13 @@ use crate::system::{Node, Period, System, Value};
 mod plan;
 
 use plan::{Level, Rec, RecSource, Slots};
+
+/// One recorded value on its way to its column and the CSV.
+enum Cell<'a> {
+    Real(f64),
+    Integer(i32),
+    Text(&'a str),
+}
 
 /// How to run.
 #[derive(Clone, Debug, Default)]
@@ -60,6 +67,8 @@ pub struct Timings {
     pub init: Duration,
     /// The stepping loop.
     pub run: Duration,
+    /// Waiting for the CSV writer after the loop (the rows it had not written yet).
+    pub csv_tail: Duration,
 }
 
 /// The result of a run that got as far as initialization.
@@ -119,6 +128,15 @@ fn instance_logger() -> Logger {
 /// returned as `Err`; a failure from initialization on is reported in
 /// [`Outcome::failure`] with what was recorded until then.
 pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
+    std::thread::scope(|s| run_in(s, sys, opts))
+}
+
+/// [`run`], with `scope` for the thread that makes the recording.
+fn run_in<'s>(
+    scope: &'s std::thread::Scope<'s, '_>,
+    sys: &'s System,
+    opts: &RunOptions,
+) -> Result<Outcome> {
     let t0 = Instant::now();
     let (fmus, handles) = crate::component::instantiate(sys, opts.fmu_logging, instance_logger)?;
     let comps: Vec<Comp> = sys
@@ -133,6 +151,12 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
         })
         .collect();
     let load = t0.elapsed();
+    // The recording (megabytes for a long run: filling them and the page faults take
+    // milliseconds) is made on a thread of its own while the FMUs initialize.
+    let recording = std::thread::Builder::new()
+        .name("recording".into())
+        .spawn_scoped(scope, || plan::recording(sys))
+        .ok();
 
     let streamer = match &opts.csv {
         Some(path) => Some(Streamer::start(
@@ -145,12 +169,22 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
                 .iter()
                 .map(|n| Kind::of(sys.node_type(*n)))
                 .collect(),
+            sys.n_steps + 1,
         )?),
         None => None,
     };
-    let mut m = Machine::new(sys, comps, streamer);
+    let placeholder = Recording {
+        names: Vec::new(),
+        time: Vec::new(),
+        columns: Vec::new(),
+    };
+    let mut m = Machine::new(sys, comps, streamer, placeholder);
     let t1 = Instant::now();
     let init = m.initialize();
+    m.recording = match recording.map(std::thread::ScopedJoinHandle::join) {
+        Some(Ok(r)) => r,
+        _ => plan::recording(sys),
+    };
     let init_time = t1.elapsed();
     let mut period = None;
     let mut failure = None;
@@ -176,7 +210,9 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     }
     let run_time = t2.elapsed();
     m.terminate();
+    let t3 = Instant::now();
     let streamed = m.streamer.take().map(Streamer::finish);
+    let csv_tail = t3.elapsed();
     let mut recording = m.recording;
     recording.truncate(rows);
     // Instances are freed before their FMUs unload and remove the unpacked files.
@@ -194,6 +230,7 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
             load,
             init: init_time,
             run: run_time,
+            csv_tail,
         },
         unload,
     })
@@ -206,10 +243,8 @@ struct Machine<'s> {
     slots: Slots,
     cursors: Vec<signal::Cursor>,
     recs: Vec<Rec>,
-    /// Per recorded column: where its value comes from (signal columns separately).
-    rec_sources: Vec<(usize, RecSource)>,
-    /// Recorded signal columns: (column index, signal, signal column, interpolation).
-    rec_sigs: Vec<(usize, usize, usize, signal::Interpolation)>,
+    /// Per recorded column, in order: where its value comes from.
+    rec_sources: Vec<RecSource>,
     recording: Recording,
     streamer: Option<Streamer>,
 }
@@ -350,58 +385,78 @@ impl<'s> Machine<'s> {
             };
             call(r.comp, res)?;
         }
-        let cols = &mut self.recording.columns;
-        for (c, src) in &self.rec_sources {
-            let col = &mut cols[*c];
-            match *src {
+        // Each value goes into its column and, in the same pass, into the CSV chunk.
+        let t = self.recording.time[k];
+        let mut chunk = self.streamer.as_mut().map(|st| {
+            let c = st.chunk();
+            c.begin_row(t);
+            c
+        });
+        let cols = self.recording.columns.iter_mut();
+        for (col, src) in cols.zip(&self.rec_sources) {
+            let cell = match *src {
                 RecSource::Slot(ty, slot) => match ty {
-                    VarType::Real => col.set_real(k, self.slots.r[slot]),
-                    VarType::Integer => col.set_integer(k, self.slots.i[slot]),
-                    VarType::Boolean => col.set_integer(k, self.slots.b[slot]),
-                    _ => col.set_string(k, &self.slots.s[slot]),
+                    VarType::Real => Cell::Real(self.slots.r[slot]),
+                    VarType::Integer => Cell::Integer(self.slots.i[slot]),
+                    VarType::Boolean => Cell::Integer(self.slots.b[slot]),
+                    _ => Cell::Text(&self.slots.s[slot]),
                 },
                 RecSource::Read(r, i) => {
                     let r = &self.recs[r];
                     match r.ty {
-                        VarType::Real => col.set_real(k, r.buf_r[i]),
-                        VarType::Integer | VarType::Boolean => col.set_integer(k, r.buf_i[i]),
-                        _ => col.set_string(k, &r.buf_s[i]),
+                        VarType::Real => Cell::Real(r.buf_r[i]),
+                        VarType::Integer | VarType::Boolean => Cell::Integer(r.buf_i[i]),
+                        _ => Cell::Text(&r.buf_s[i]),
+                    }
+                }
+                RecSource::Signal(sig, c, interp) => {
+                    let s = &sys.signals[sig];
+                    let row = self.cursors[sig].row_at(&s.table.times, t);
+                    match &s.data[c] {
+                        Some(Values::Real(v)) => {
+                            Cell::Real(signal::real_at(&s.table.times, v, row, t, interp))
+                        }
+                        Some(Values::Integer(v) | Values::Boolean(v)) => Cell::Integer(v[row]),
+                        Some(Values::String(v)) => Cell::Text(&v[row]),
+                        // No data: the column keeps what it holds.
+                        None => {
+                            if let Some(c) = &mut chunk {
+                                match col.get_str(k) {
+                                    Some(s) => c.text(s),
+                                    None => c.num(col.get(k)),
+                                }
+                            }
+                            continue;
+                        }
+                    }
+                }
+            };
+            match cell {
+                Cell::Real(x) => {
+                    col.set_real(k, x);
+                    if let Some(c) = &mut chunk {
+                        c.num(x);
+                    }
+                }
+                Cell::Integer(x) => {
+                    col.set_integer(k, x);
+                    if let Some(c) = &mut chunk {
+                        // Exact; a Boolean's CSV cell is 1 for any non-zero number.
+                        c.num(f64::from(x));
+                    }
+                }
+                Cell::Text(s) => {
+                    col.set_string(k, s);
+                    if let Some(c) = &mut chunk {
+                        c.text(s);
                     }
                 }
             }
         }
-        let t = self.recording.time[k];
-        for &(c, sig, col, interp) in &self.rec_sigs {
-            let s = &sys.signals[sig];
-            let row = self.cursors[sig].row_at(&s.table.times, t);
-            let column = &mut cols[c];
-            match &s.data[col] {
-                Some(Values::Real(v)) => {
-                    column.set_real(k, signal::real_at(&s.table.times, v, row, t, interp))
-                }
-                Some(Values::Integer(v) | Values::Boolean(v)) => column.set_integer(k, v[row]),
-                Some(Values::String(v)) => column.set_string(k, &v[row]),
-                None => {}
-            }
+        if let Some(st) = &mut self.streamer {
+            st.row_done(k);
         }
         Ok(())
-    }
-
-    /// Hand row `k` to the CSV stream.
-    #[inline]
-    fn stream_row(&mut self, k: usize) {
-        let Some(st) = &mut self.streamer else {
-            return;
-        };
-        let c = st.chunk();
-        c.begin_row(self.recording.time[k]);
-        for col in &self.recording.columns {
-            match col {
-                Column::String { .. } => c.text(col.get_str(k).unwrap_or("")),
-                _ => c.num(col.get(k)),
-            }
-        }
-        st.row_done(k);
     }
 
     /// The stepping loop; on failure or interrupt, the number of complete rows and the
@@ -420,7 +475,6 @@ impl<'s> Machine<'s> {
             let t = sys.time(k);
             self.exchange(t).map_err(|f| Stop::Failed(k, t, f))?;
             self.record(k).map_err(|f| Stop::Failed(k, t, f))?;
-            self.stream_row(k);
             if k == n {
                 break;
             }

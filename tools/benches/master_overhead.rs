@@ -1,8 +1,10 @@
 //! The master's own cost per step: the stepping loop of `cosim::master::run` on the
 //! default system (ArmPlant + PrcController, four connections, nine recorded variables,
 //! Table 1) against a hand-written loop making exactly the same FMI calls through
-//! `fmi2_host` (get the four connected outputs, set the four inputs, read the five other
-//! recorded variables, two `fmi2DoStep`, store nine values per row) — the FMUs' own time.
+//! `fmi2_host` (get the plant's two outputs and the controller's six Real outputs — its
+//! recorded r1, r2, mu1, mu2 ride with the connected u1, u2, as the master batches them —,
+//! set the four inputs, get qp_status, two `fmi2DoStep`, store nine values per row: seven
+//! FMI calls per step) — the FMUs' own time.
 //! Both run one simulated hour (72 000 steps); only the loop is timed (the master's
 //! `Outcome::timings.run`). The difference divided by 72 000 is the master's overhead
 //! per step (target ≤ 0.2 µs).
@@ -41,28 +43,30 @@ fn direct_loop(root: &Path) -> Duration {
     let vr = |f: &Fmu, n: &str| f.description().variable(n).unwrap().value_reference;
     let p_out = [vr(&plant, "y1"), vr(&plant, "y2")];
     let p_in = [vr(&plant, "u1"), vr(&plant, "u2")];
-    let c_out = [vr(&ctrl, "u1"), vr(&ctrl, "u2")];
-    let c_in = [vr(&ctrl, "y1"), vr(&ctrl, "y2")];
-    let c_rec = [
+    let c_out = [
+        vr(&ctrl, "u1"),
+        vr(&ctrl, "u2"),
         vr(&ctrl, "r1"),
         vr(&ctrl, "r2"),
         vr(&ctrl, "mu1"),
         vr(&ctrl, "mu2"),
     ];
+    let c_in = [vr(&ctrl, "y1"), vr(&ctrl, "y2")];
     let c_qp = [vr(&ctrl, "qp_status")];
     let stop = STEPS as f64 * H;
     for i in [&mut p, &mut c] {
         i.setup_experiment(None, 0.0, Some(stop)).unwrap();
         i.enter_initialization_mode().unwrap();
     }
-    let (mut y, mut u, mut rec, mut qp) = ([0.0; 2], [0.0; 2], [0.0; 4], [0; 1]);
+    // u = [u1, u2, r1, r2, mu1, mu2]: its first two feed the plant.
+    let (mut y, mut u, mut qp) = ([0.0; 2], [0.0; 6], [0; 1]);
     let exchange = |p: &mut fmi2_host::Instance,
                     c: &mut fmi2_host::Instance,
                     y: &mut [f64; 2],
-                    u: &mut [f64; 2]| {
+                    u: &mut [f64; 6]| {
         p.get_real(&p_out, y).unwrap();
         c.get_real(&c_out, u).unwrap();
-        p.set_real(&p_in, u).unwrap();
+        p.set_real(&p_in, &u[..2]).unwrap();
         c.set_real(&c_in, y).unwrap();
     };
     exchange(&mut p, &mut c, &mut y, &mut u);
@@ -73,9 +77,8 @@ fn direct_loop(root: &Path) -> Duration {
     for k in 0..=STEPS {
         let t = k as f64 * H;
         exchange(&mut p, &mut c, &mut y, &mut u);
-        c.get_real(&c_rec, &mut rec).unwrap();
         c.get_integer(&c_qp, &mut qp).unwrap();
-        for (col, x) in cols.iter_mut().zip(y.iter().chain(&u).chain(&rec)) {
+        for (col, x) in cols.iter_mut().zip(y.iter().chain(&u)) {
             col[k] = *x;
         }
         cols[8][k] = f64::from(qp[0]);

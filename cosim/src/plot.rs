@@ -16,7 +16,6 @@ use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 
 use crate::chart::{Panel, Series, Style, draw_panel};
-use crate::png_out;
 pub use crate::png_out::{Compression, save_png};
 use crate::recording::Recording;
 use crate::report::last_period;
@@ -195,10 +194,12 @@ impl RunFigure {
     /// Writes the figure as a PNG (700 px per column, 300 px per panel row).
     ///
     /// The figure is drawn in horizontal bands of whole panel rows (the title with the
-    /// first), each on a thread of its own into its part of one buffer, and with
-    /// [`Compression::Fast`] each thread deflates its band right after drawing it
-    /// (see [`crate::png_out`]). A panel draws only inside its own cell, so the pixels
-    /// are those of drawing the whole figure on one canvas.
+    /// first), each on a thread of its own into its part of one buffer; then the whole
+    /// image is deflated in [`crate::png_out::threads`] equal parts on as many threads (see
+    /// [`crate::png_out`]). Two phases rather than each band deflating itself: the bands
+    /// are whole panel rows (three for the demo), which do not divide evenly among two
+    /// cores, while the deflate's parts do. A panel draws only inside its own cell, so the
+    /// pixels are those of drawing the whole figure on one canvas.
     pub fn write(&self, path: &Path, compression: Compression) -> Result<()> {
         register_font();
         let ncols = self.columns.len().max(1) as u32;
@@ -217,38 +218,23 @@ impl RunFigure {
             parts.push(part);
             rest = tail;
         }
-        let fast = compression == Compression::Fast;
-        let last = bands.len() - 1;
-        let deflated = std::thread::scope(|s| {
+        std::thread::scope(|s| {
             let handles: Vec<_> = bands
                 .iter()
                 .zip(parts)
-                .enumerate()
-                .map(|(i, (b, part))| {
-                    s.spawn(move || -> Result<Option<png_out::Part>> {
+                .map(|(b, part)| {
+                    s.spawn(move || -> Result<()> {
                         part.fill(255);
-                        self.draw_band(b, part, width, ncols)?;
-                        Ok(match fast {
-                            true => Some(png_out::deflate_rows(part, row_bytes, i == last)?),
-                            false => None,
-                        })
+                        self.draw_band(b, part, width, ncols)
                     })
                 })
                 .collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join()
-                        .unwrap_or_else(|_| Err(anyhow!("plot: a drawing thread panicked")))
-                })
-                .collect::<Result<Vec<_>>>()
+            handles.into_iter().try_for_each(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow!("plot: a drawing thread panicked")))
+            })
         })?;
-        match deflated.into_iter().collect::<Option<Vec<_>>>() {
-            Some(parts) if fast => {
-                png_out::save_png_idat(path, width, height, &png_out::zlib_join(&parts))
-            }
-            _ => save_png(path, &buf, width, height, compression),
-        }
+        save_png(path, &buf, width, height, compression)
     }
 
     /// The bands of the figure: panel rows in up to [`MAX_BANDS`] groups, the title on top

@@ -112,31 +112,52 @@ pub fn zlib_join(parts: &[Part]) -> Vec<u8> {
 }
 
 /// The zlib stream of the unfiltered image data of `buf`, deflated in up to `parts`
-/// horizontal parts on as many threads.
-fn zlib_unfiltered_rows(buf: &[u8], row_bytes: usize, parts: usize) -> std::io::Result<Vec<u8>> {
+/// horizontal parts by `workers` threads, each taking the next part when it is done with
+/// one (so a thread on a busier or slower core simply does fewer).
+fn zlib_unfiltered_rows(
+    buf: &[u8],
+    row_bytes: usize,
+    parts: usize,
+    workers: usize,
+) -> std::io::Result<Vec<u8>> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
     let row_bytes = row_bytes.max(1);
     let rows = buf.len().div_ceil(row_bytes);
     let per = rows.div_ceil(parts.clamp(1, rows.max(1))).max(1);
     let chunks: Vec<&[u8]> = buf.chunks(per * row_bytes).collect();
     let last = chunks.len().saturating_sub(1);
-    let parts = std::thread::scope(|s| {
-        let handles: Vec<_> = chunks
-            .iter()
-            .enumerate()
-            .skip(1)
-            .map(|(i, c)| s.spawn(move || deflate_rows(c, row_bytes, i == last)))
+    let next = AtomicUsize::new(0);
+    let work = || {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(c) = chunks.get(i) else {
+                return done;
+            };
+            done.push((i, deflate_rows(c, row_bytes, i == last)));
+        }
+    };
+    let mut done = std::thread::scope(|s| {
+        let handles: Vec<_> = (1..workers.clamp(1, chunks.len().max(1)))
+            .map(|_| s.spawn(work))
             .collect();
-        let mut parts = vec![deflate_rows(
-            chunks.first().copied().unwrap_or(&[]),
-            row_bytes,
-            last == 0,
-        )];
-        parts.extend(handles.into_iter().map(|h| {
-            h.join()
-                .unwrap_or_else(|_| Err(std::io::Error::other("a deflate thread panicked")))
-        }));
-        parts.into_iter().collect::<std::io::Result<Vec<Part>>>()
+        let mut done = work();
+        for h in handles {
+            match h.join() {
+                Ok(d) => done.extend(d),
+                Err(_) => return Err(std::io::Error::other("a deflate thread panicked")),
+            }
+        }
+        Ok(done)
     })?;
+    if chunks.is_empty() {
+        done.push((0, deflate_rows(&[], row_bytes, true)));
+    }
+    done.sort_by_key(|(i, _)| *i);
+    let parts = done
+        .into_iter()
+        .map(|(_, p)| p)
+        .collect::<std::io::Result<Vec<Part>>>()?;
     Ok(zlib_join(&parts))
 }
 
@@ -166,7 +187,9 @@ pub fn save_png(
             })
         }),
         Compression::Fast => {
-            let idat = zlib_unfiltered_rows(buf, width as usize * 3, threads())
+            // Four parts per thread: taken as threads come free, they even out cores of
+            // unequal speed (a sync flush per part costs < 1 % in size).
+            let idat = zlib_unfiltered_rows(buf, width as usize * 3, 4 * threads(), threads())
                 .with_context(|| format!("cannot compress {}", path.display()))?;
             save_png_idat(path, width, height, &idat)
         }
@@ -258,7 +281,7 @@ mod tests {
     }
 
     /// The image data deflated in 1 to 7 parts (one row a part, and parts of unequal
-    /// length) is one valid zlib stream: zlib's own decoder (which checks the Adler-32
+    /// length) by 1 to 3 threads is one valid zlib stream: zlib's own decoder (which checks the Adler-32
     /// trailer) inflates it to the filter-0 rows built here byte by byte.
     #[test]
     fn parts_join_into_one_zlib_stream() {
@@ -270,13 +293,13 @@ mod tests {
             want.push(0);
             want.extend_from_slice(row);
         }
-        for parts in 1..=7 {
-            let z = zlib_unfiltered_rows(&buf, row_bytes, parts).unwrap();
+        for (parts, workers) in (1..=7).flat_map(|p| [(p, 1), (p, 2), (p, 3)]) {
+            let z = zlib_unfiltered_rows(&buf, row_bytes, parts, workers).unwrap();
             let mut got = Vec::new();
             flate2::read::ZlibDecoder::new(&z[..])
                 .read_to_end(&mut got)
-                .unwrap_or_else(|e| panic!("{parts} parts: {e}"));
-            assert_eq!(got, want, "{parts} parts");
+                .unwrap_or_else(|e| panic!("{parts} parts, {workers} workers: {e}"));
+            assert_eq!(got, want, "{parts} parts, {workers} workers");
             // A wrong checksum is refused: the trailer is checked, not ignored.
             let mut bad = z.clone();
             *bad.last_mut().unwrap() ^= 1;

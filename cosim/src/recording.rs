@@ -23,10 +23,14 @@ pub enum Column {
 }
 
 impl Column {
-    /// A column of `rows` rows for a variable of type `ty`.
+    /// A column of `rows` rows for a variable of type `ty`, every cell zero (0.0, 0,
+    /// false, the first String) until written. Zero rather than NaN: a zeroed buffer is
+    /// mapped lazily by the allocator (calloc), so megabytes for a long run cost nothing
+    /// until the run writes them (a NaN fill took ~2 ms of the hour's initialization);
+    /// rows a run does not reach are cut off by [`Recording::truncate`] anyway.
     pub fn with_rows(ty: VarType, rows: usize) -> Column {
         match ty {
-            VarType::Real => Column::Real(vec![f64::NAN; rows]),
+            VarType::Real => Column::Real(vec![0.0; rows]),
             VarType::Integer | VarType::Enumeration => Column::Integer(vec![0; rows]),
             VarType::Boolean => Column::Boolean(vec![false; rows]),
             VarType::String => Column::String {

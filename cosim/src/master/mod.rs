@@ -128,15 +128,6 @@ fn instance_logger() -> Logger {
 /// returned as `Err`; a failure from initialization on is reported in
 /// [`Outcome::failure`] with what was recorded until then.
 pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
-    std::thread::scope(|s| run_in(s, sys, opts))
-}
-
-/// [`run`], with `scope` for the thread that makes the recording.
-fn run_in<'s>(
-    scope: &'s std::thread::Scope<'s, '_>,
-    sys: &'s System,
-    opts: &RunOptions,
-) -> Result<Outcome> {
     let t0 = Instant::now();
     let (fmus, handles) = crate::component::instantiate(sys, opts.fmu_logging, instance_logger)?;
     let comps: Vec<Comp> = sys
@@ -151,12 +142,6 @@ fn run_in<'s>(
         })
         .collect();
     let load = t0.elapsed();
-    // The recording (megabytes for a long run: filling them and the page faults take
-    // milliseconds) is made on a thread of its own while the FMUs initialize.
-    let recording = std::thread::Builder::new()
-        .name("recording".into())
-        .spawn_scoped(scope, || plan::recording(sys))
-        .ok();
 
     let streamer = match &opts.csv {
         Some(path) => Some(Streamer::start(
@@ -173,18 +158,11 @@ fn run_in<'s>(
         )?),
         None => None,
     };
-    let placeholder = Recording {
-        names: Vec::new(),
-        time: Vec::new(),
-        columns: Vec::new(),
-    };
-    let mut m = Machine::new(sys, comps, streamer, placeholder);
+    // Zeroed columns (megabytes for a long run) are mapped lazily: nothing is touched
+    // until the loop writes a row.
+    let mut m = Machine::new(sys, comps, streamer, plan::recording(sys));
     let t1 = Instant::now();
     let init = m.initialize();
-    m.recording = match recording.map(std::thread::ScopedJoinHandle::join) {
-        Some(Ok(r)) => r,
-        _ => plan::recording(sys),
-    };
     let init_time = t1.elapsed();
     let mut period = None;
     let mut failure = None;

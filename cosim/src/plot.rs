@@ -194,11 +194,11 @@ impl RunFigure {
     /// Writes the figure as a PNG (700 px per column, 300 px per panel row).
     ///
     /// The figure is drawn in horizontal bands of whole panel rows (the title with the
-    /// first), each on a thread of its own into its part of one buffer; then the whole
-    /// image is deflated in [`crate::png_out::threads`] equal parts on as many threads (see
-    /// [`crate::png_out`]). Two phases rather than each band deflating itself: the bands
-    /// are whole panel rows (three for the demo), which do not divide evenly among two
-    /// cores, while the deflate's parts do. A panel draws only inside its own cell, so the
+    /// first), each on a thread of its own into its part of one buffer; then
+    /// [`save_png`] deflates the whole image in parts that its threads take as they come
+    /// free (see [`crate::png_out`]). Two phases rather than each band deflating itself:
+    /// the bands are whole panel rows (three for the demo), which do not divide evenly
+    /// among two cores, while the deflate's parts do. A panel draws only inside its own cell, so the
     /// pixels are those of drawing the whole figure on one canvas.
     pub fn write(&self, path: &Path, compression: Compression) -> Result<()> {
         register_font();

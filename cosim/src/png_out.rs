@@ -34,7 +34,7 @@ const ZLIB_HEADER: [u8; 2] = [0x78, 0x5e];
 
 /// One part of the image data, deflated: the raw deflate bytes, the Adler-32 of the
 /// part's uncompressed bytes (row filter bytes included) and their number.
-pub struct Part {
+struct Part {
     deflated: Vec<u8>,
     adler: u32,
     len: u64,
@@ -43,7 +43,7 @@ pub struct Part {
 /// Deflate `rows` (whole rows of `row_bytes` bytes each) as PNG image data with filter
 /// type 0 (None) on every row; `last` ends the stream, otherwise the part ends with a sync
 /// flush so that the next part can follow it.
-pub fn deflate_rows(rows: &[u8], row_bytes: usize, last: bool) -> std::io::Result<Part> {
+fn deflate_rows(rows: &[u8], row_bytes: usize, last: bool) -> std::io::Result<Part> {
     let row_bytes = row_bytes.max(1);
     let mut c = Compress::new(flate2::Compression::new(FAST_LEVEL), false);
     let mut out = Vec::with_capacity(rows.len() / 16 + 64);
@@ -98,7 +98,7 @@ fn feed(
 }
 
 /// The zlib stream of `parts` in order (the last one made with `last`).
-pub fn zlib_join(parts: &[Part]) -> Vec<u8> {
+fn zlib_join(parts: &[Part]) -> Vec<u8> {
     let n: usize = parts.iter().map(|p| p.deflated.len()).sum();
     let mut z = Vec::with_capacity(n + 6);
     z.extend_from_slice(&ZLIB_HEADER);
@@ -162,13 +162,13 @@ fn zlib_unfiltered_rows(
 }
 
 /// How many threads the fast deflate of a whole buffer uses.
-pub fn threads() -> usize {
+fn threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
 }
 
 /// Write an RGB buffer as a PNG, creating the directory. [`Compression::Small`] uses the
 /// png crate's adaptive filters and best deflate; [`Compression::Fast`] writes unfiltered
-/// rows through fast zlib (see [`FAST_LEVEL`]), deflated on [`threads`] threads. Both are
+/// rows through fast zlib (`FAST_LEVEL`), deflated on one thread per core (at most four). Both are
 /// lossless: the pixels are the same.
 pub fn save_png(
     path: &Path,
@@ -198,7 +198,7 @@ pub fn save_png(
 
 /// Write a PNG whose image data is the zlib stream `idat` (unfiltered or filtered rows
 /// of 8-bit RGB), as one IDAT chunk.
-pub fn save_png_idat(path: &Path, width: u32, height: u32, idat: &[u8]) -> Result<()> {
+fn save_png_idat(path: &Path, width: u32, height: u32, idat: &[u8]) -> Result<()> {
     write_png(path, width, height, |mut enc| {
         enc.validate_sequence(false);
         enc.write_header().and_then(|mut w| {

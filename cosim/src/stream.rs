@@ -154,7 +154,7 @@ impl Streamer {
         // The previous run's CSV is unlinked while still open here, and closed by the writer
         // thread after the first chunk: the kernel then frees its pages (milliseconds for
         // some megabytes) there, beside the stepping, instead of in a truncating create
-        // here (or beside the initialization, which the recording's thread runs beside).
+        // here (or beside the FMUs' initialization).
         let previous = File::open(path).ok();
         if previous.is_some() {
             // Where it cannot be removed, the create below truncates it.

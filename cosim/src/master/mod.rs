@@ -396,7 +396,9 @@ impl<'s> Machine<'s> {
                         }
                         Some(Values::Integer(v) | Values::Boolean(v)) => Cell::Integer(v[row]),
                         Some(Values::String(v)) => Cell::Text(&v[row]),
-                        // No data: the column keeps what it holds.
+                        // No data (validation types every recorded signal column, so
+                        // only a hand-built System gets here): the column keeps what it
+                        // holds, its zero start value.
                         None => {
                             if let Some(c) = &mut chunk {
                                 match col.get_str(k) {

@@ -31,7 +31,7 @@ pub(crate) fn lu_solve_mut(lu: &LU<f64, Dyn, Dyn>, b: &mut DMatrix<f64>) -> bool
         #[inline(always)]
         || eliminate(m.as_slice(), n, t.as_mut_slice(), cols),
     );
-    b.copy_from(&t.transpose());
+    b.tr_copy_from(&t);
     ok
 }
 

@@ -7,6 +7,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 cargo run --release -q -- package >/dev/null
+cargo build --release -q -p cosim
 venv=tests/.venv
 if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"

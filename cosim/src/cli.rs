@@ -11,7 +11,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 
-use crate::master::{self, RunOptions};
+use crate::master::{self, Keep, RunOptions};
 use crate::model::ModelInfo;
 use crate::signal::Interpolation;
 use crate::system::{self, Overrides, SingleFmu, Source, System};
@@ -274,33 +274,6 @@ fn run_system(
         _ => out.to_path_buf(),
     };
     let csv = out.with_extension("csv");
-    let outcome = master::run(
-        sys,
-        &RunOptions {
-            fmu_logging: args.fmu_logging,
-            progress: true,
-            csv: Some(csv.clone()),
-            interrupt: interrupt_flag(),
-        },
-    )?;
-    let rec = &outcome.recording;
-    // The report period: resolved by the run, else 20 s.
-    let period = match (&sys.report, outcome.period) {
-        (Some(_), Some(p)) => Some(p),
-        (Some(_), None) => {
-            if outcome.failure.is_none() {
-                log::warn!("the report period is not a positive number; using 20 s");
-            }
-            Some(20.0)
-        }
-        (None, _) => None,
-    };
-    println!(
-        "wrote {} ({} rows, {} columns)",
-        csv.display(),
-        rec.time.len(),
-        rec.names.len() + 1
-    );
     let plot_all = match args.plot {
         Some(PlotWindow::All) => Some(true),
         Some(PlotWindow::LastPeriod) => Some(false),
@@ -309,6 +282,44 @@ fn run_system(
         None if single => None,
         None => Some(sys.report.as_ref().is_some_and(|r| r.plot_all)),
     };
+    // The CSV gets every row; memory keeps what the plot and the error table read.
+    let keep = match (plot_all, &sys.report) {
+        // The whole run is plotted (without a report period, a plot shows all of it).
+        (Some(true), _) | (Some(false), None) => Keep::All,
+        (_, Some(_)) => Keep::LastPeriod,
+        (None, None) => Keep::Last(1),
+    };
+    let outcome = master::run(
+        sys,
+        &RunOptions {
+            fmu_logging: args.fmu_logging,
+            progress: true,
+            csv: Some(csv.clone()),
+            interrupt: interrupt_flag(),
+            keep,
+        },
+    )?;
+    let rec = &outcome.recording;
+    // The report period: resolved by the run, else the fallback.
+    let period = match (&sys.report, outcome.period) {
+        (Some(_), Some(p)) => Some(p),
+        (Some(_), None) => {
+            if outcome.failure.is_none() {
+                log::warn!(
+                    "the report period is not a positive number; using {} s",
+                    report::FALLBACK_PERIOD
+                );
+            }
+            Some(report::FALLBACK_PERIOD)
+        }
+        (None, _) => None,
+    };
+    println!(
+        "wrote {} ({} rows, {} columns)",
+        csv.display(),
+        outcome.rows,
+        rec.names.len() + 1
+    );
     let t_png = Instant::now();
     if let Some(all) = plot_all
         && rec.time.len() >= 2
@@ -320,7 +331,8 @@ fn run_system(
     let png_time = t_png.elapsed();
     if outcome.failure.is_none()
         && outcome.interrupted.is_none()
-        && let Some(table) = report::error_table(sys, rec, period.unwrap_or(20.0))
+        && let Some(table) =
+            report::error_table(sys, rec, period.unwrap_or(report::FALLBACK_PERIOD))
     {
         print!("\n{}", table.render());
     }
@@ -340,7 +352,7 @@ fn run_system(
     if let Some(t) = outcome.interrupted {
         eprintln!(
             "interrupted at t = {t}: the FMUs were terminated and freed; the {} rows recorded until then are in {}",
-            rec.time.len(),
+            outcome.rows,
             csv.display()
         );
         return Ok(ExitCode::from(130));
@@ -348,7 +360,7 @@ fn run_system(
     if let Some(f) = outcome.failure {
         eprintln!(
             "error: {f:#}\n(the {} rows recorded until then are in {})",
-            rec.time.len(),
+            outcome.rows,
             csv.display()
         );
         return Ok(ExitCode::FAILURE);

@@ -161,6 +161,7 @@ mod tests {
                 Column::Integer(vec![0, -3, 7]),
                 Column::Boolean(vec![true, false, true]),
             ],
+            first: 0,
         };
         let mut out = Vec::new();
         write_to(&rec, &mut out).unwrap();

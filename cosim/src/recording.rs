@@ -1,6 +1,10 @@
 //! What a run records: one column per recorded variable, one row per communication
-//! point. Columns are allocated for every row before the run, so recording a number
+//! point. Columns are allocated for every row kept before the run, so recording a number
 //! writes into place; a String column stores each distinct consecutive value once.
+//!
+//! A run may keep only its last rows in memory (the CSV still gets every row): the
+//! columns then form a ring, row k at k mod capacity, put in order when the run ends
+//! ([`Recording::finish_ring`]).
 
 use crate::model::VarType;
 
@@ -47,6 +51,16 @@ impl Column {
             Column::Integer(v) => v.truncate(n),
             Column::Boolean(v) => v.truncate(n),
             Column::String { index, .. } => index.truncate(n),
+        }
+    }
+
+    /// Rotate the rows left by `n` (row `n` becomes the first).
+    fn rotate_left(&mut self, n: usize) {
+        match self {
+            Column::Real(v) => v.rotate_left(n),
+            Column::Integer(v) => v.rotate_left(n),
+            Column::Boolean(v) => v.rotate_left(n),
+            Column::String { index, .. } => index.rotate_left(n),
         }
     }
 
@@ -129,6 +143,9 @@ pub struct Recording {
     pub time: Vec<f64>,
     /// One column per name, as long as `time`.
     pub columns: Vec<Column>,
+    /// The run's index of the first row held: 0, unless the run kept only its last rows
+    /// (`master::Keep`), when row `i` here is communication point `first + i`.
+    pub first: usize,
 }
 
 impl Recording {
@@ -145,6 +162,96 @@ impl Recording {
         self.time.truncate(rows);
         for c in &mut self.columns {
             c.truncate(rows);
+        }
+    }
+
+    /// After a run of `rows` rows whose row k went to row k mod `capacity` of every
+    /// column (each `capacity` long), put the rows kept — the last `capacity`, or all of
+    /// them — in order and give them their times, `time(k)` for communication point k.
+    pub(crate) fn finish_ring(
+        &mut self,
+        rows: usize,
+        capacity: usize,
+        time: impl Fn(usize) -> f64,
+    ) {
+        if rows <= capacity {
+            for c in &mut self.columns {
+                c.truncate(rows);
+            }
+            self.first = 0;
+        } else {
+            for c in &mut self.columns {
+                c.rotate_left(rows % capacity);
+            }
+            self.first = rows - capacity;
+        }
+        self.time = (self.first..rows).map(time).collect();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows written into a ring of `cap` rows (row k at k mod cap) and put in order
+    /// are the last `cap` rows of the same rows written in full, for every type.
+    #[test]
+    fn a_ring_holds_the_last_rows_in_order() {
+        let cell = |k: usize| {
+            (
+                k as f64 * 0.25 - 3.0,
+                k as i32 * 7 - 40,
+                k.is_multiple_of(3),
+                k / 4,
+            )
+        };
+        let text = ["a", "b, c", "", "d"];
+        let write = |rec: &mut Recording, slot: usize, k: usize| {
+            let (x, i, b, s) = cell(k);
+            rec.columns[0].set_real(slot, x);
+            rec.columns[1].set_integer(slot, i);
+            rec.columns[2].set_integer(slot, i32::from(b));
+            rec.columns[3].set_string(slot, text[s % 4]);
+        };
+        let empty = |rows: usize| Recording {
+            names: vec!["x".into(), "i".into(), "b".into(), "s".into()],
+            time: Vec::new(),
+            columns: [
+                VarType::Real,
+                VarType::Integer,
+                VarType::Boolean,
+                VarType::String,
+            ]
+            .into_iter()
+            .map(|t| Column::with_rows(t, rows))
+            .collect(),
+            first: 0,
+        };
+        let time = |k: usize| k as f64 * 0.05;
+        for rows in [0, 1, 5, 12, 13, 40] {
+            let mut full = empty(rows);
+            for k in 0..rows {
+                write(&mut full, k, k);
+            }
+            full.finish_ring(rows, rows, time);
+            for cap in [1, 4, 12, 13, 50] {
+                let mut ring = empty(cap);
+                for k in 0..rows {
+                    write(&mut ring, k % cap, k);
+                }
+                ring.finish_ring(rows, cap, time);
+                let kept = rows.min(cap);
+                assert_eq!(ring.first, rows - kept, "{rows} rows, capacity {cap}");
+                assert_eq!(ring.time, full.time[rows - kept..]);
+                for (r, f) in ring.columns.iter().zip(&full.columns) {
+                    assert_eq!(r.len(), kept);
+                    for i in 0..kept {
+                        let k = ring.first + i;
+                        assert_eq!(r.get(i).to_bits(), f.get(k).to_bits(), "row {k}");
+                        assert_eq!(r.get_str(i), f.get_str(k), "row {k}");
+                    }
+                }
+            }
         }
     }
 }

@@ -37,11 +37,26 @@ pub struct ErrorTable {
     pub rows: Vec<TrackingError>,
 }
 
+/// The period used when a report's period does not resolve to a positive number [s].
+pub const FALLBACK_PERIOD: f64 = 20.0;
+
+/// Samples in a period: P = round(period / step), at least 1.
+fn period_samples(step: f64, period: f64) -> usize {
+    (period / step).round().max(1.0) as usize
+}
+
 /// The window of the last period: rows `first..rec.time.len()`, and whether it is full.
 pub fn last_period(rec: &Recording, step: f64, period: f64) -> (usize, bool) {
     let n = rec.time.len();
-    let p = (period / step).round().max(1.0) as usize;
+    let p = period_samples(step, period);
     if n > p { (n - p, true) } else { (0, false) }
+}
+
+/// The rows the table and the last-period plot read: the P rows of the last period and
+/// the one before it (the window's open left end), P + 1. A recording of the last P + 1
+/// rows of a run gives the same table and plot as one of all its rows.
+pub fn window_rows(step: f64, period: f64) -> usize {
+    period_samples(step, period) + 1
 }
 
 /// Compute the table (None without tracking pairs or rows).

@@ -29,6 +29,12 @@ const CHUNK_ROWS: usize = 2048;
 const MIN_ROWS: usize = 64;
 /// Longest time rows wait in the loop before they are handed to the writer.
 const MAX_DELAY: Duration = Duration::from_millis(250);
+/// Chunks that may wait for the writer before the loop waits for it: 32 (65 536 rows,
+/// ~6 MB for ten columns). The writer is not always ahead: closing the previous run's
+/// CSV frees its pages (milliseconds), and the two threads share two cores with
+/// everything else, so with room for only two chunks the hour's loop waited 0.7–3.6 ms
+/// of its 35 ms. Bounded, so a stalled disk costs memory only up to this.
+const BACKLOG: usize = 32;
 
 /// How a column's cells are written.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -172,8 +178,9 @@ impl Streamer {
         w.write_all(header.as_bytes())
             .and_then(|()| w.flush())
             .with_context(|| format!("cannot write {}", path.display()))?;
-        let (to_writer, from_loop) = sync_channel::<Chunk>(2);
-        let (to_loop, back) = sync_channel::<Chunk>(4);
+        let (to_writer, from_loop) = sync_channel::<Chunk>(BACKLOG);
+        // Every chunk comes back for reuse.
+        let (to_loop, back) = sync_channel::<Chunk>(BACKLOG + 2);
         let writer = std::thread::Builder::new()
             .name("csv-writer".into())
             .spawn(move || writer(w, previous, kinds, from_loop, to_loop))
@@ -339,6 +346,7 @@ mod tests {
                 Column::Boolean((0..n).map(|k| k % 3 == 0).collect()),
                 text,
             ],
+            first: 0,
         };
         let dir = tempfile::tempdir().unwrap();
         let streamed = dir.path().join("streamed.csv");

@@ -364,3 +364,96 @@ fn a_run_leaves_no_unpacked_fmu_behind() {
     let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+/// What `RunOptions::keep` keeps: the last rows of the run, exactly as a run that keeps
+/// all of them holds them (times, Reals, Integers), also when the run stops early; and
+/// the last period kept is all that the error table and the last-period plot read.
+#[test]
+fn a_run_keeping_its_last_rows_holds_those_of_the_whole_run() {
+    use cosim::master::Keep;
+    cosim::logging::init(0);
+    let same_rows = |all: &rec_mod::Recording, part: &rec_mod::Recording, what: &str| {
+        let n = part.time.len();
+        assert_eq!(part.first + n, all.time.len(), "{what}: the last rows");
+        assert_eq!(part.names, all.names, "{what}");
+        assert_eq!(part.time, all.time[part.first..], "{what}: times");
+        for (a, p) in all.columns.iter().zip(&part.columns) {
+            assert_eq!(p.len(), n, "{what}");
+            for i in 0..n {
+                assert_eq!(
+                    p.get(i).to_bits(),
+                    a.get(part.first + i).to_bits(),
+                    "{what}: row {}",
+                    part.first + i
+                );
+            }
+        }
+    };
+    // Stopped early by an FMU error at t = 1.25 (26 rows), with an Integer column.
+    let toml = "stop = 5.0\nstep = 0.05\nconnections = [\"ArmPlant.y1 -> F.u\", \"F.y -> ArmPlant.u1\"]\n\
+         record = [\"ArmPlant.y1\", \"F.y\", \"F.steps\"]\n\
+         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\n\
+         [[components]]\nname = \"F\"\nfmu = \"FaultInjector.fmu\"\nparameters = { fail_at = 1.25 }\n";
+    let sys = load(toml, &Overrides::default());
+    let all = master::run(&sys, &RunOptions::default()).unwrap();
+    assert_eq!((all.rows, all.recording.time.len()), (26, 26));
+    for n in [1, 7, 25, 26, 27, 101] {
+        let opts = RunOptions {
+            keep: Keep::Last(n),
+            ..RunOptions::default()
+        };
+        let part = master::run(&sys, &opts).unwrap();
+        assert!(part.failure.is_some());
+        assert_eq!(part.rows, 26);
+        assert_eq!(part.recording.time.len(), n.min(26), "Last({n})");
+        same_rows(&all.recording, &part.recording, &format!("Last({n})"));
+    }
+    // Without a [report], LastPeriod keeps every row.
+    let part = master::run(
+        &sys,
+        &RunOptions {
+            keep: Keep::LastPeriod,
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(part.recording.time.len(), 26);
+
+    // A report period given in seconds (7.5 s: 150 rows and the one before), and one
+    // that does not resolve (the 20 s fallback: 401 rows).
+    for (period, rows) in [("7.5", 151), ("\"ArmPlant.dead_time\"", 401)] {
+        let (_d, sys) = plant_with_signal(
+            STEP_AT_20_S_WITH_REFERENCE,
+            60.0,
+            true,
+            &format!(
+                "[report]\ntracking = [{{ output = \"ArmPlant.y1\", reference = \"drive.r1\", label = \"joint 1\" }}, {{ output = \"ArmPlant.y2\", reference = \"drive.r2\", label = \"joint 2\" }}]\n\
+                 controls = [\"drive.u1\", \"drive.u2\"]\nperiod = {period}"
+            ),
+        );
+        let all = master::run(&sys, &RunOptions::default()).unwrap();
+        let part = master::run(
+            &sys,
+            &RunOptions {
+                keep: Keep::LastPeriod,
+                ..RunOptions::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(part.rows, 1201);
+        assert_eq!(part.recording.time.len(), rows, "period {period}");
+        same_rows(&all.recording, &part.recording, &format!("period {period}"));
+        let p = all.period.unwrap_or(cosim::report::FALLBACK_PERIOD);
+        let (ta, tp) = (
+            cosim::report::error_table(&sys, &all.recording, p).unwrap(),
+            cosim::report::error_table(&sys, &part.recording, p).unwrap(),
+        );
+        assert_eq!(ta.render(), tp.render(), "period {period}");
+        assert_eq!((ta.from, ta.to, ta.full_period), (tp.from, tp.to, true));
+        let (fa, fp) = (
+            cosim::plot::run_figure(&sys, &all.recording, Some(p), false).unwrap(),
+            cosim::plot::run_figure(&sys, &part.recording, Some(p), false).unwrap(),
+        );
+        assert_eq!(format!("{fa:?}"), format!("{fp:?}"), "period {period}");
+    }
+}

@@ -56,6 +56,26 @@ pub struct RunOptions {
     /// Stop at the next step boundary when this becomes true (e.g. set by a SIGINT or
     /// SIGTERM handler); the run then ends like a failure, with every row so far.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Which rows [`Outcome::recording`] holds (the CSV gets every row).
+    pub keep: Keep,
+}
+
+/// Which rows of a run its [`Recording`] holds in memory. The CSV, when one is written,
+/// gets every row whatever is kept; keeping fewer rows spares the memory of a long run
+/// and its page faults in the stepping loop (the whole hour's ten columns are 5.8 MB,
+/// about 2 ms of the loop's 35 ms).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Keep {
+    /// Every row.
+    #[default]
+    All,
+    /// The last `n` rows (at least one).
+    Last(usize),
+    /// The rows the error table and the last-period plot read: the report's last period
+    /// and the row before it, [`crate::report::window_rows`] rows, with the period as
+    /// [`Outcome::period`] resolves it after initialization (else
+    /// [`crate::report::FALLBACK_PERIOD`]). Every row for a system without a `[report]`.
+    LastPeriod,
 }
 
 /// Wall time of the phases of a run.
@@ -74,8 +94,11 @@ pub struct Timings {
 /// The result of a run that got as far as initialization.
 #[derive(Debug)]
 pub struct Outcome {
-    /// Rows recorded (all of them, or those before a failure).
+    /// Rows recorded (all of them, or those before a failure), as far as
+    /// [`RunOptions::keep`] keeps them.
     pub recording: Recording,
+    /// Communication points completed: the rows the CSV got.
+    pub rows: usize,
     /// Why the run stopped early, if it did.
     pub failure: Option<anyhow::Error>,
     /// The communication point where an interrupt stopped the run, if one did.
@@ -158,9 +181,7 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
         )?),
         None => None,
     };
-    // Zeroed columns (megabytes for a long run) are mapped lazily: nothing is touched
-    // until the loop writes a row.
-    let mut m = Machine::new(sys, comps, streamer, plan::recording(sys));
+    let mut m = Machine::new(sys, comps, streamer);
     let t1 = Instant::now();
     let init = m.initialize();
     let init_time = t1.elapsed();
@@ -173,6 +194,17 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
         Err(f) => failure = Some(m.describe(f, "during initialization")),
         Ok(()) => {
             period = m.period();
+            let all = sys.n_steps + 1;
+            m.keep_rows(match opts.keep {
+                Keep::All => all,
+                Keep::Last(n) => n.clamp(1, all),
+                Keep::LastPeriod if sys.report.is_some() => crate::report::window_rows(
+                    sys.step,
+                    period.unwrap_or(crate::report::FALLBACK_PERIOD),
+                )
+                .min(all),
+                Keep::LastPeriod => all,
+            });
             match m.run_loop(opts.progress, opts.interrupt.as_deref()) {
                 Ok(()) => rows = sys.n_steps + 1,
                 Err(Stop::Failed(k, t, f)) => {
@@ -192,7 +224,7 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     let streamed = m.streamer.take().map(Streamer::finish);
     let csv_tail = t3.elapsed();
     let mut recording = m.recording;
-    recording.truncate(rows);
+    recording.finish_ring(rows, m.capacity, |k| sys.time(k));
     // Instances are freed before their FMUs unload and remove the unpacked files.
     drop(m.comps);
     let unload = crate::component::Unload::start(fmus);
@@ -201,6 +233,7 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     }
     Ok(Outcome {
         recording,
+        rows,
         failure,
         interrupted,
         period,
@@ -223,7 +256,11 @@ struct Machine<'s> {
     recs: Vec<Rec>,
     /// Per recorded column, in order: where its value comes from.
     rec_sources: Vec<RecSource>,
+    /// The kept rows: a ring of `capacity` rows, the current one at `slot` (= k mod
+    /// capacity for communication point k).
     recording: Recording,
+    capacity: usize,
+    slot: usize,
     streamer: Option<Streamer>,
 }
 
@@ -258,6 +295,14 @@ impl<'s> Machine<'s> {
             self.comps[ci].initialized = true;
         }
         Ok(())
+    }
+
+    /// Make room for `rows` rows (≥ 1) in the recording; zeroed columns are mapped
+    /// lazily (calloc), so rows the loop never writes cost nothing.
+    fn keep_rows(&mut self, rows: usize) {
+        self.recording = plan::recording(self.sys, rows);
+        self.capacity = rows;
+        self.slot = 0;
     }
 
     fn period(&mut self) -> Option<f64> {
@@ -363,8 +408,10 @@ impl<'s> Machine<'s> {
             };
             call(r.comp, res)?;
         }
-        // Each value goes into its column and, in the same pass, into the CSV chunk.
-        let t = self.recording.time[k];
+        // Each value goes into its column (at its slot of the ring) and, in the same pass,
+        // into the CSV chunk.
+        let t = sys.time(k);
+        let at = self.slot;
         let mut chunk = self.streamer.as_mut().map(|st| {
             let c = st.chunk();
             c.begin_row(t);
@@ -401,9 +448,9 @@ impl<'s> Machine<'s> {
                         // holds, its zero start value.
                         None => {
                             if let Some(c) = &mut chunk {
-                                match col.get_str(k) {
+                                match col.get_str(at) {
                                     Some(s) => c.text(s),
-                                    None => c.num(col.get(k)),
+                                    None => c.num(col.get(at)),
                                 }
                             }
                             continue;
@@ -413,26 +460,27 @@ impl<'s> Machine<'s> {
             };
             match cell {
                 Cell::Real(x) => {
-                    col.set_real(k, x);
+                    col.set_real(at, x);
                     if let Some(c) = &mut chunk {
                         c.num(x);
                     }
                 }
                 Cell::Integer(x) => {
-                    col.set_integer(k, x);
+                    col.set_integer(at, x);
                     if let Some(c) = &mut chunk {
                         // Exact; a Boolean's CSV cell is 1 for any non-zero number.
                         c.num(f64::from(x));
                     }
                 }
                 Cell::Text(s) => {
-                    col.set_string(k, s);
+                    col.set_string(at, s);
                     if let Some(c) = &mut chunk {
                         c.text(s);
                     }
                 }
             }
         }
+        self.slot = if at + 1 == self.capacity { 0 } else { at + 1 };
         if let Some(st) = &mut self.streamer {
             st.row_done(k);
         }

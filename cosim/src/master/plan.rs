@@ -100,18 +100,18 @@ pub(super) struct Plan {
     pub(super) rec_sources: Vec<RecSource>,
 }
 
-/// The recording of a run of `sys`: every row's time and a column per recorded variable,
-/// allocated for every row.
-pub(super) fn recording(sys: &System) -> Recording {
-    let rows = sys.n_steps + 1;
+/// The recording of a run of `sys` with room for `rows` rows: a column per recorded
+/// variable (the times are given when the run ends, [`Recording::finish_ring`]).
+pub(super) fn recording(sys: &System, rows: usize) -> Recording {
     Recording {
         names: sys.record.iter().map(|n| sys.node_name(*n)).collect(),
-        time: (0..rows).map(|k| sys.time(k)).collect(),
+        time: Vec::new(),
         columns: sys
             .record
             .iter()
             .map(|n| Column::with_rows(sys.node_type(*n), rows))
             .collect(),
+        first: 0,
     }
 }
 
@@ -135,13 +135,12 @@ fn readable_before_sets(sys: &System, n: Node) -> bool {
 }
 
 impl<'s> Machine<'s> {
-    /// The machine of `sys` with its instances, the CSV stream and the recording to fill
-    /// (see [`recording`]).
+    /// The machine of `sys` with its instances and the CSV stream; the recording gets
+    /// its room when the run knows how many rows it keeps ([`Machine::keep_rows`]).
     pub(super) fn new(
         sys: &'s System,
         comps: Vec<Comp>,
         streamer: Option<Streamer>,
-        recording: Recording,
     ) -> Machine<'s> {
         let plan = Plan::new(sys);
         Machine {
@@ -152,7 +151,9 @@ impl<'s> Machine<'s> {
             cursors: vec![signal::Cursor::default(); sys.signals.len()],
             recs: plan.recs,
             rec_sources: plan.rec_sources,
-            recording,
+            recording: recording(sys, 0),
+            capacity: 0,
+            slot: 0,
             streamer,
         }
     }

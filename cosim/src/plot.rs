@@ -16,6 +16,7 @@ use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 
 use crate::chart::{Panel, Series, Style, draw_panel};
+use crate::png_out::save_strips_png;
 pub use crate::png_out::{Compression, save_png};
 use crate::recording::Recording;
 use crate::report::last_period;
@@ -191,132 +192,50 @@ pub fn write_png(
 }
 
 impl RunFigure {
-    /// Writes the figure as a PNG (700 px per column, 300 px per panel row).
+    /// Writes the figure as a PNG (700 px per column, 300 px per panel row, under a
+    /// 50 px title strip).
     ///
-    /// The figure is drawn in horizontal bands of whole panel rows (the title with the
-    /// first), each on a thread of its own into its part of one buffer; then
-    /// [`save_png`] deflates the whole image in parts that its threads take as they come
-    /// free (see [`crate::png_out`]). Two phases rather than each band deflating itself:
-    /// the bands are whole panel rows (three for the demo), which do not divide evenly
-    /// among two cores, while the deflate's parts do. A panel draws only inside its own cell, so the
-    /// pixels are those of drawing the whole figure on one canvas.
+    /// The title strip, every row of panels and the bottom panel are strips drawn each on
+    /// a canvas of its own by one pool of threads that also deflates the rows, each strip
+    /// while the next is drawn ([`save_strips_png`]). A panel draws only inside its own
+    /// cell's rows, so the pixels are those of drawing the whole figure on one canvas.
     pub fn write(&self, path: &Path, compression: Compression) -> Result<()> {
         register_font();
-        let ncols = self.columns.len().max(1) as u32;
-        let nrows = self.columns.iter().map(Vec::len).max().unwrap_or(1).max(1) as u32;
-        let width = 700 * ncols;
-        let bands = self.bands(nrows);
-        let height: u32 = bands.iter().map(Band::height).sum();
-        let row_bytes = width as usize * 3;
-        // Zeroed memory comes from the kernel untouched; each band paints its own part
-        // white (the page faults and the fill run on the band's thread).
-        let mut buf = vec![0u8; row_bytes * height as usize];
-        let mut parts: Vec<&mut [u8]> = Vec::with_capacity(bands.len());
-        let mut rest = buf.as_mut_slice();
-        for b in &bands {
-            let (part, tail) = rest.split_at_mut(row_bytes * b.height() as usize);
-            parts.push(part);
-            rest = tail;
-        }
-        std::thread::scope(|s| {
-            let handles: Vec<_> = bands
-                .iter()
-                .zip(parts)
-                .map(|(b, part)| {
-                    s.spawn(move || -> Result<()> {
-                        part.fill(255);
-                        self.draw_band(b, part, width, ncols)
-                    })
-                })
-                .collect();
-            handles.into_iter().try_for_each(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err(anyhow!("plot: a drawing thread panicked")))
-            })
-        })?;
-        save_png(path, &buf, width, height, compression)
-    }
-
-    /// The bands of the figure: panel rows in up to [`MAX_BANDS`] groups, the title on top
-    /// of the first, the full-width bottom panel a band of its own.
-    fn bands(&self, nrows: u32) -> Vec<Band> {
-        let groups = nrows.min(MAX_BANDS);
-        let mut bands: Vec<Band> = (0..groups)
-            .map(|g| {
-                let (first, end) = (g * nrows / groups, (g + 1) * nrows / groups);
-                Band {
-                    title: g == 0,
-                    rows: first..end,
-                    bottom: false,
-                }
-            })
-            .collect();
+        let ncols = self.columns.len().max(1);
+        let nrows = self.columns.iter().map(Vec::len).max().unwrap_or(1).max(1);
+        let width = PANEL_W * ncols as u32;
+        let mut heights = vec![TITLE_H];
+        heights.extend(std::iter::repeat_n(PANEL_H, nrows));
         if self.bottom.is_some() {
-            bands.push(Band {
-                title: false,
-                rows: nrows..nrows,
-                bottom: true,
-            });
+            heights.push(PANEL_H);
         }
-        bands
-    }
-
-    /// Draw band `b` into `part` (its rows of the image, white).
-    fn draw_band(&self, b: &Band, part: &mut [u8], width: u32, ncols: u32) -> Result<()> {
-        let root = BitMapBackend::with_buffer(part, (width, b.height())).into_drawing_area();
-        let mut area = root.clone();
-        if b.title {
-            let (head, body) = area.split_vertically(TITLE_H);
-            head.titled(&self.title, ("sans-serif", 24))
-                .map_err(|e| anyhow!("plot: {e}"))?;
-            area = body;
-        }
-        if b.bottom {
-            if let Some(p) = &self.bottom {
-                draw_panel(&area, p)?;
-            }
-        } else {
-            let n = b.rows.len();
-            let cells = area.split_evenly((n, ncols as usize));
-            for (c, panels) in self.columns.iter().enumerate() {
-                for (r, p) in panels
-                    .iter()
-                    .enumerate()
-                    .take(b.rows.end as usize)
-                    .skip(b.rows.start as usize)
-                {
-                    draw_panel(&cells[(r - b.rows.start as usize) * ncols as usize + c], p)?;
+        let draw = |s: usize, buf: &mut [u8], w: u32, h: u32| -> Result<()> {
+            let root = BitMapBackend::with_buffer(buf, (w, h)).into_drawing_area();
+            if s == 0 {
+                root.titled(&self.title, ("sans-serif", 24))
+                    .map_err(|e| anyhow!("plot: {e}"))?;
+            } else if s <= nrows {
+                let cells = root.split_evenly((1, ncols));
+                for (c, panels) in self.columns.iter().enumerate() {
+                    if let Some(p) = panels.get(s - 1) {
+                        draw_panel(&cells[c], p)?;
+                    }
                 }
+            } else if let Some(p) = &self.bottom {
+                draw_panel(&root, p)?;
             }
-        }
-        root.present().map_err(|e| anyhow!("plot: {e}"))
+            root.present().map_err(|e| anyhow!("plot: {e}"))
+        };
+        save_strips_png(path, width, &heights, compression, draw)
     }
 }
 
 /// Height of the title strip (pixels).
 const TITLE_H: u32 = 50;
+/// Width of a panel column (pixels).
+const PANEL_W: u32 = 700;
 /// Height of a panel row (pixels).
 const PANEL_H: u32 = 300;
-/// Most bands (threads) a figure is drawn in.
-const MAX_BANDS: u32 = 4;
-
-/// A horizontal band of the figure, drawn on one thread.
-struct Band {
-    /// The title strip on top.
-    title: bool,
-    /// The panel rows (empty for the bottom band).
-    rows: std::ops::Range<u32>,
-    /// The full-width bottom panel.
-    bottom: bool,
-}
-
-impl Band {
-    fn height(&self) -> u32 {
-        u32::from(self.title) * TITLE_H
-            + self.rows.len() as u32 * PANEL_H
-            + u32::from(self.bottom) * PANEL_H
-    }
-}
 
 fn short(name: &str) -> &str {
     name.split_once('.').map_or(name, |(_, v)| v)
@@ -366,7 +285,7 @@ mod tests {
     }
 
     /// The figure drawn on one canvas, the way it was drawn before it was split into
-    /// bands: title strip, an even grid of the panel rows, the bottom panel.
+    /// strips: title strip, an even grid of the panel rows, the bottom panel.
     fn one_canvas(f: &RunFigure) -> (u32, u32, Vec<u8>) {
         register_font();
         let ncols = f.columns.len().max(1) as u32;
@@ -400,14 +319,17 @@ mod tests {
         (width, height, buf)
     }
 
-    /// Drawn in bands on threads (three panel rows, a bottom panel; seven rows in four
-    /// uneven bands) and written with either compression, the PNG decodes to the pixels of
-    /// the same figure drawn on one canvas.
+    /// Drawn in strips on threads (three panel rows; a bottom panel; seven rows; a column
+    /// shorter than the others) and written with either compression, the PNG decodes to
+    /// the pixels of the same figure drawn on one canvas.
     #[test]
-    fn banded_figure_has_the_pixels_of_one_canvas() {
+    fn a_figure_drawn_in_strips_has_the_pixels_of_one_canvas() {
         let dir = tempfile::tempdir().unwrap();
-        for (ncols, nrows, bottom) in [(2, 3, false), (2, 2, true), (1, 7, true)] {
-            let f = figure(ncols, nrows, bottom);
+        for (ncols, nrows, bottom) in [(2, 3, false), (2, 2, true), (1, 7, true), (3, 3, false)] {
+            let mut f = figure(ncols, nrows, bottom);
+            if ncols == 3 {
+                f.columns[1].pop();
+            }
             let (width, height, want) = one_canvas(&f);
             for compression in [Compression::Fast, Compression::Small] {
                 let path = dir.path().join("f.png");

@@ -1,16 +1,20 @@
 //! Writing RGB pixel buffers as PNG files, shared by every chart of the workspace.
 //!
-//! The fast path deflates the image in horizontal parts on several threads, as pigz
-//! does: every part is a raw deflate stream ended by a sync flush (a byte-aligned, non-final
-//! block end), the last one by the final block; the parts are joined behind one zlib
-//! header and followed by the Adler-32 of the whole image data, combined from the parts'
-//! checksums. A decoder sees one ordinary zlib stream. Each part starts with an empty
-//! dictionary, which costs a few hundred bytes per part.
+//! The fast path deflates the image in horizontal parts on several threads
+//! ([`deflate`], as pigz does). An image of separately drawn horizontal strips (a
+//! figure's title and rows of panels) is drawn and deflated by one pool of threads, each
+//! strip's deflate overlapping the drawing of the next ([`strips`]).
+
+mod deflate;
+mod strips;
+
+pub use strips::save_strips_png;
+
+use deflate::zlib_unfiltered_rows;
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use flate2::{Compress, FlushCompress, Status};
 
 /// How hard to compress a PNG.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -21,154 +25,14 @@ pub enum Compression {
     Small,
 }
 
-/// zlib level of [`Compression::Fast`]: on the run plot (1400×950, flat colours and
-/// anti-aliased text) unfiltered rows at level 2 take 3–4 ms on one core and 141 kB,
-/// against 3.4 ms and 180 kB at level 1, 5.0 ms and 134 kB at level 3, 5.6 ms and 280 kB
-/// for the RLE strategy, 20+ ms and 127 kB for adaptive filters at level 6, and 730 kB for
-/// the png crate's own fast mode (fdeflate).
-const FAST_LEVEL: u32 = 2;
-
-/// The zlib header zlib itself writes for levels 2–5 (deflate, 32 kB window, FLEVEL 1;
-/// the header is a multiple of 31, as RFC 1950 requires).
-const ZLIB_HEADER: [u8; 2] = [0x78, 0x5e];
-
-/// One part of the image data, deflated: the raw deflate bytes, the Adler-32 of the
-/// part's uncompressed bytes (row filter bytes included) and their number.
-struct Part {
-    deflated: Vec<u8>,
-    adler: u32,
-    len: u64,
-}
-
-/// Deflate `rows` (whole rows of `row_bytes` bytes each) as PNG image data with filter
-/// type 0 (None) on every row; `last` ends the stream, otherwise the part ends with a sync
-/// flush so that the next part can follow it.
-fn deflate_rows(rows: &[u8], row_bytes: usize, last: bool) -> std::io::Result<Part> {
-    let row_bytes = row_bytes.max(1);
-    let mut c = Compress::new(flate2::Compression::new(FAST_LEVEL), false);
-    let mut out = Vec::with_capacity(rows.len() / 16 + 64);
-    let mut adler = 1;
-    for row in rows.chunks(row_bytes) {
-        feed(&mut c, &[0], &mut out, FlushCompress::None)?;
-        feed(&mut c, row, &mut out, FlushCompress::None)?;
-        adler = zlib_rs::adler32::adler32(zlib_rs::adler32::adler32(adler, &[0]), row);
-    }
-    let flush = if last {
-        FlushCompress::Finish
-    } else {
-        FlushCompress::Sync
-    };
-    feed(&mut c, &[], &mut out, flush)?;
-    Ok(Part {
-        deflated: out,
-        adler,
-        len: (rows.len() + rows.len().div_ceil(row_bytes)) as u64,
-    })
-}
-
-/// Compress all of `input` into `out` (growing it as needed); with a flush, until the
-/// compressor has emitted everything (zlib's rule: the call returned with output room to
-/// spare).
-fn feed(
-    c: &mut Compress,
-    input: &[u8],
-    out: &mut Vec<u8>,
-    flush: FlushCompress,
-) -> std::io::Result<()> {
-    let mut at = 0;
-    loop {
-        if out.capacity() - out.len() < 64 {
-            out.reserve(out.capacity().max(4096));
-        }
-        let before = c.total_in();
-        let status = c
-            .compress_vec(&input[at..], out, flush)
-            .map_err(std::io::Error::other)?;
-        at += (c.total_in() - before) as usize;
-        let drained = at == input.len() && out.len() < out.capacity();
-        match (flush, status) {
-            (FlushCompress::Finish, Status::StreamEnd) => return Ok(()),
-            (FlushCompress::Finish, _) => {}
-            // No progress possible: nothing is pending.
-            (_, Status::BufError) if at == input.len() => return Ok(()),
-            _ if drained => return Ok(()),
-            _ => {}
-        }
-    }
-}
-
-/// The zlib stream of `parts` in order (the last one made with `last`).
-fn zlib_join(parts: &[Part]) -> Vec<u8> {
-    let n: usize = parts.iter().map(|p| p.deflated.len()).sum();
-    let mut z = Vec::with_capacity(n + 6);
-    z.extend_from_slice(&ZLIB_HEADER);
-    let mut adler: u32 = 1;
-    for p in parts {
-        z.extend_from_slice(&p.deflated);
-        adler = zlib_rs::adler32::adler32_combine(adler, p.adler, p.len);
-    }
-    z.extend_from_slice(&adler.to_be_bytes());
-    z
-}
-
-/// The zlib stream of the unfiltered image data of `buf`, deflated in up to `parts`
-/// horizontal parts by `workers` threads, each taking the next part when it is done with
-/// one (so a thread on a busier or slower core simply does fewer).
-fn zlib_unfiltered_rows(
-    buf: &[u8],
-    row_bytes: usize,
-    parts: usize,
-    workers: usize,
-) -> std::io::Result<Vec<u8>> {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let row_bytes = row_bytes.max(1);
-    let rows = buf.len().div_ceil(row_bytes);
-    let per = rows.div_ceil(parts.clamp(1, rows.max(1))).max(1);
-    let chunks: Vec<&[u8]> = buf.chunks(per * row_bytes).collect();
-    let last = chunks.len().saturating_sub(1);
-    let next = AtomicUsize::new(0);
-    let work = || {
-        let mut done = Vec::new();
-        loop {
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            let Some(c) = chunks.get(i) else {
-                return done;
-            };
-            done.push((i, deflate_rows(c, row_bytes, i == last)));
-        }
-    };
-    let mut done = std::thread::scope(|s| {
-        let handles: Vec<_> = (1..workers.clamp(1, chunks.len().max(1)))
-            .map(|_| s.spawn(work))
-            .collect();
-        let mut done = work();
-        for h in handles {
-            match h.join() {
-                Ok(d) => done.extend(d),
-                Err(_) => return Err(std::io::Error::other("a deflate thread panicked")),
-            }
-        }
-        Ok(done)
-    })?;
-    if chunks.is_empty() {
-        done.push((0, deflate_rows(&[], row_bytes, true)));
-    }
-    done.sort_by_key(|(i, _)| *i);
-    let parts = done
-        .into_iter()
-        .map(|(_, p)| p)
-        .collect::<std::io::Result<Vec<Part>>>()?;
-    Ok(zlib_join(&parts))
-}
-
 /// How many threads the fast deflate of a whole buffer uses.
-fn threads() -> usize {
+pub(crate) fn threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
 }
 
 /// Write an RGB buffer as a PNG, creating the directory. [`Compression::Small`] uses the
 /// png crate's adaptive filters and best deflate; [`Compression::Fast`] writes unfiltered
-/// rows through fast zlib (`FAST_LEVEL`), deflated on one thread per core (at most four). Both are
+/// rows through fast zlib (level 2), deflated on one thread per core (at most four). Both are
 /// lossless: the pixels are the same.
 pub fn save_png(
     path: &Path,
@@ -198,7 +62,7 @@ pub fn save_png(
 
 /// Write a PNG whose image data is the zlib stream `idat` (unfiltered or filtered rows
 /// of 8-bit RGB), as one IDAT chunk.
-fn save_png_idat(path: &Path, width: u32, height: u32, idat: &[u8]) -> Result<()> {
+pub(crate) fn save_png_idat(path: &Path, width: u32, height: u32, idat: &[u8]) -> Result<()> {
     write_png(path, width, height, |mut enc| {
         enc.validate_sequence(false);
         enc.write_header().and_then(|mut w| {
@@ -231,6 +95,7 @@ fn write_png(
 
 #[cfg(test)]
 mod tests {
+    use super::deflate::zlib_unfiltered_rows;
     use super::*;
     use std::io::Read;
 

@@ -1,0 +1,165 @@
+//! The deflate of PNG image data in parts, as pigz does: every part is a raw deflate
+//! stream ended by a sync flush (a byte-aligned, non-final block end), the last one by the
+//! final block; the parts are joined behind one zlib header and followed by the Adler-32
+//! of the whole image data, combined from the parts' checksums. A decoder sees one
+//! ordinary zlib stream. Each part starts with an empty dictionary, which costs a few
+//! hundred bytes per part.
+
+use flate2::{Compress, FlushCompress, Status};
+
+/// zlib level of [`super::Compression::Fast`]: on the run plot (1400×950, flat colours and
+/// anti-aliased text) unfiltered rows at level 2 take 3–4 ms on one core and 141 kB,
+/// against 3.4 ms and 180 kB at level 1, 5.0 ms and 134 kB at level 3, 5.6 ms and 280 kB
+/// for the RLE strategy, 20+ ms and 127 kB for adaptive filters at level 6, and 730 kB for
+/// the png crate's own fast mode (fdeflate).
+const FAST_LEVEL: u32 = 2;
+
+/// The zlib header zlib itself writes for levels 2–5 (deflate, 32 kB window, FLEVEL 1;
+/// the header is a multiple of 31, as RFC 1950 requires).
+const ZLIB_HEADER: [u8; 2] = [0x78, 0x5e];
+
+/// One part of the image data, deflated: the raw deflate bytes, the Adler-32 of the
+/// part's uncompressed bytes (row filter bytes included) and their number.
+pub(super) struct Part {
+    deflated: Vec<u8>,
+    adler: u32,
+    len: u64,
+}
+
+/// Deflate `rows` (whole rows of `row_bytes` bytes each) as PNG image data with filter
+/// type 0 (None) on every row; `last` ends the stream, otherwise the part ends with a sync
+/// flush so that the next part can follow it.
+fn deflate_rows(rows: &[u8], row_bytes: usize, last: bool) -> std::io::Result<Part> {
+    deflate_part(rows.chunks(row_bytes.max(1)).map(std::iter::once), last)
+}
+
+/// Deflate image rows, each given as the byte slices it is made of left to right (the
+/// pieces of a [`super::Mosaic`] strip, or one slice), as PNG image data with filter type 0
+/// (None) on every row; `last` ends the stream, otherwise the part ends with a sync flush
+/// so that the next part can follow it.
+pub(super) fn deflate_part<'a, R, S>(rows: R, last: bool) -> std::io::Result<Part>
+where
+    R: Iterator<Item = S>,
+    S: IntoIterator<Item = &'a [u8]>,
+{
+    let mut c = Compress::new(flate2::Compression::new(FAST_LEVEL), false);
+    let mut out = Vec::with_capacity(1 << 16);
+    let mut adler = 1;
+    let mut len = 0u64;
+    for row in rows {
+        feed(&mut c, &[0], &mut out, FlushCompress::None)?;
+        adler = zlib_rs::adler32::adler32(adler, &[0]);
+        len += 1;
+        for seg in row {
+            feed(&mut c, seg, &mut out, FlushCompress::None)?;
+            adler = zlib_rs::adler32::adler32(adler, seg);
+            len += seg.len() as u64;
+        }
+    }
+    let flush = if last {
+        FlushCompress::Finish
+    } else {
+        FlushCompress::Sync
+    };
+    feed(&mut c, &[], &mut out, flush)?;
+    Ok(Part {
+        deflated: out,
+        adler,
+        len,
+    })
+}
+
+/// Compress all of `input` into `out` (growing it as needed); with a flush, until the
+/// compressor has emitted everything (zlib's rule: the call returned with output room to
+/// spare).
+fn feed(
+    c: &mut Compress,
+    input: &[u8],
+    out: &mut Vec<u8>,
+    flush: FlushCompress,
+) -> std::io::Result<()> {
+    let mut at = 0;
+    loop {
+        if out.capacity() - out.len() < 64 {
+            out.reserve(out.capacity().max(4096));
+        }
+        let before = c.total_in();
+        let status = c
+            .compress_vec(&input[at..], out, flush)
+            .map_err(std::io::Error::other)?;
+        at += (c.total_in() - before) as usize;
+        let drained = at == input.len() && out.len() < out.capacity();
+        match (flush, status) {
+            (FlushCompress::Finish, Status::StreamEnd) => return Ok(()),
+            (FlushCompress::Finish, _) => {}
+            // No progress possible: nothing is pending.
+            (_, Status::BufError) if at == input.len() => return Ok(()),
+            _ if drained => return Ok(()),
+            _ => {}
+        }
+    }
+}
+
+/// The zlib stream of `parts` in order (the last one made with `last`).
+pub(super) fn zlib_join(parts: &[Part]) -> Vec<u8> {
+    let n: usize = parts.iter().map(|p| p.deflated.len()).sum();
+    let mut z = Vec::with_capacity(n + 6);
+    z.extend_from_slice(&ZLIB_HEADER);
+    let mut adler: u32 = 1;
+    for p in parts {
+        z.extend_from_slice(&p.deflated);
+        adler = zlib_rs::adler32::adler32_combine(adler, p.adler, p.len);
+    }
+    z.extend_from_slice(&adler.to_be_bytes());
+    z
+}
+
+/// The zlib stream of the unfiltered image data of `buf`, deflated in up to `parts`
+/// horizontal parts by `workers` threads, each taking the next part when it is done with
+/// one (so a thread on a busier or slower core simply does fewer).
+pub(super) fn zlib_unfiltered_rows(
+    buf: &[u8],
+    row_bytes: usize,
+    parts: usize,
+    workers: usize,
+) -> std::io::Result<Vec<u8>> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let row_bytes = row_bytes.max(1);
+    let rows = buf.len().div_ceil(row_bytes);
+    let per = rows.div_ceil(parts.clamp(1, rows.max(1))).max(1);
+    let chunks: Vec<&[u8]> = buf.chunks(per * row_bytes).collect();
+    let last = chunks.len().saturating_sub(1);
+    let next = AtomicUsize::new(0);
+    let work = || {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(c) = chunks.get(i) else {
+                return done;
+            };
+            done.push((i, deflate_rows(c, row_bytes, i == last)));
+        }
+    };
+    let mut done = std::thread::scope(|s| {
+        let handles: Vec<_> = (1..workers.clamp(1, chunks.len().max(1)))
+            .map(|_| s.spawn(work))
+            .collect();
+        let mut done = work();
+        for h in handles {
+            match h.join() {
+                Ok(d) => done.extend(d),
+                Err(_) => return Err(std::io::Error::other("a deflate thread panicked")),
+            }
+        }
+        Ok(done)
+    })?;
+    if chunks.is_empty() {
+        done.push((0, deflate_rows(&[], row_bytes, true)));
+    }
+    done.sort_by_key(|(i, _)| *i);
+    let parts = done
+        .into_iter()
+        .map(|(_, p)| p)
+        .collect::<std::io::Result<Vec<Part>>>()?;
+    Ok(zlib_join(&parts))
+}

@@ -1,0 +1,317 @@
+//! An image made of horizontal strips drawn separately — a figure's title strip and its
+//! rows of panels — written as a PNG by one pool of threads that both draws the strips and
+//! deflates their rows.
+//!
+//! The tasks are queued in an order where a strip's deflate parts follow the drawing of
+//! the next strip: while one thread deflates strip s, another draws strip s + 1, so
+//! deflating overlaps drawing instead of waiting for the whole image. Each thread takes the
+//! next task when it is done with one (a thread on a slower core simply does fewer); a
+//! deflate part whose strip is still being drawn waits for it. The rows are deflated
+//! straight from the strips' buffers, so the image is never assembled.
+//! [`super::Compression::Small`] draws the strips the same way, joins them and writes with
+//! the best deflate.
+//!
+//! Whole-width strips rather than each panel on a canvas of its own: a panel's last x
+//! tick label reaches a few pixels into its neighbour's cell, which a canvas of the
+//! panel's own size would cut off.
+
+use std::ops::Range;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex, OnceLock};
+
+use anyhow::{Context, Result, anyhow};
+
+use super::deflate::{Part, deflate_part, zlib_join};
+use super::{Compression, save_png, save_png_idat, threads};
+
+/// Rows per deflate part (a strip of 300 rows is deflated in three parts).
+const PART_ROWS: u32 = 100;
+
+/// A task of the pool.
+enum Task {
+    /// Draw strip `s`.
+    Draw(usize),
+    /// Deflate rows `rows` of strip `s`; `last` ends the stream.
+    Deflate {
+        s: usize,
+        rows: Range<u32>,
+        last: bool,
+    },
+}
+
+/// The tasks for strips of `heights`: the drawing of strip s + 1 before the deflate
+/// parts of strip s (no deflate parts when `deflate` is false).
+fn tasks(heights: &[u32], deflate: bool) -> Vec<Task> {
+    let n = heights.len();
+    let parts = |tasks: &mut Vec<Task>, s: usize| {
+        let h = heights[s];
+        let k = h.div_ceil(PART_ROWS).max(1);
+        for p in 0..k {
+            tasks.push(Task::Deflate {
+                s,
+                rows: p * h / k..(p + 1) * h / k,
+                last: s + 1 == n && p + 1 == k,
+            });
+        }
+    };
+    let mut tasks = Vec::new();
+    for s in 0..n {
+        tasks.push(Task::Draw(s));
+        if deflate && s > 0 {
+            parts(&mut tasks, s - 1);
+        }
+    }
+    if deflate && n > 0 {
+        parts(&mut tasks, n - 1);
+    }
+    tasks
+}
+
+/// What the pool's threads share.
+struct Pool<'a, F> {
+    width: u32,
+    heights: &'a [u32],
+    tasks: Vec<Task>,
+    next: AtomicUsize,
+    draw: &'a F,
+    /// The drawn strips (RGB rows of the image's width).
+    strips: Vec<OnceLock<Vec<u8>>>,
+    /// Signalled whenever a strip is drawn or a drawing failed.
+    lock: Mutex<()>,
+    done: Condvar,
+    /// A drawing failed or panicked: the others stop.
+    failed: AtomicBool,
+    error: Mutex<Option<anyhow::Error>>,
+}
+
+impl<F> Pool<'_, F>
+where
+    F: Fn(usize, &mut [u8], u32, u32) -> Result<()> + Sync,
+{
+    fn signal(&self) {
+        let _guard = self.lock.lock().unwrap_or_else(|p| p.into_inner());
+        self.done.notify_all();
+    }
+
+    fn fail(&self, e: anyhow::Error) {
+        self.error
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .get_or_insert(e);
+        self.failed.store(true, Ordering::SeqCst);
+        self.signal();
+    }
+
+    fn draw_strip(&self, s: usize) {
+        let (w, h) = (self.width, self.heights[s]);
+        let run = || -> Result<Vec<u8>> {
+            // Zeroed memory comes from the kernel untouched; the page faults and the
+            // white fill run on this thread.
+            let mut buf = vec![0u8; w as usize * h as usize * 3];
+            buf.fill(255);
+            (self.draw)(s, &mut buf, w, h)?;
+            Ok(buf)
+        };
+        match catch_unwind(AssertUnwindSafe(run)) {
+            Ok(Ok(buf)) => {
+                let _ = self.strips[s].set(buf);
+                self.signal();
+            }
+            Ok(Err(e)) => self.fail(e.context(format!("strip {s}"))),
+            Err(_) => self.fail(anyhow!("drawing strip {s} panicked")),
+        }
+    }
+
+    /// Strip `s` once it is drawn; None when a drawing failed.
+    fn wait_for(&self, s: usize) -> Option<&[u8]> {
+        let mut guard = self.lock.lock().unwrap_or_else(|p| p.into_inner());
+        loop {
+            if let Some(buf) = self.strips[s].get() {
+                return Some(buf);
+            }
+            if self.failed.load(Ordering::SeqCst) {
+                return None;
+            }
+            guard = self.done.wait(guard).unwrap_or_else(|p| p.into_inner());
+        }
+    }
+
+    /// Take tasks until none is left; the deflated parts by task index.
+    fn work(&self) -> Vec<(usize, std::io::Result<Part>)> {
+        let row = self.width as usize * 3;
+        let mut parts = Vec::new();
+        loop {
+            let i = self.next.fetch_add(1, Ordering::Relaxed);
+            if self.failed.load(Ordering::SeqCst) {
+                return parts;
+            }
+            match self.tasks.get(i) {
+                None => return parts,
+                Some(&Task::Draw(s)) => self.draw_strip(s),
+                Some(Task::Deflate { s, rows, last }) => {
+                    let Some(buf) = self.wait_for(*s) else {
+                        return parts;
+                    };
+                    let bytes = &buf[rows.start as usize * row..rows.end as usize * row];
+                    let rows = bytes.chunks(row.max(1)).map(std::iter::once);
+                    parts.push((i, deflate_part(rows, *last)));
+                }
+            }
+        }
+    }
+}
+
+/// Draw strips of the given `heights`, top to bottom, with `draw(strip, buffer, width,
+/// height)` — the buffer white RGB, rows of `width · 3` bytes — and write the image as a
+/// PNG at `path`, creating the directory (see the module docs for how the work is shared
+/// among threads).
+pub fn save_strips_png<F>(
+    path: &Path,
+    width: u32,
+    heights: &[u32],
+    compression: Compression,
+    draw: F,
+) -> Result<()>
+where
+    F: Fn(usize, &mut [u8], u32, u32) -> Result<()> + Sync,
+{
+    let pool = Pool {
+        width,
+        heights,
+        tasks: tasks(heights, compression == Compression::Fast),
+        next: AtomicUsize::new(0),
+        draw: &draw,
+        strips: heights.iter().map(|_| OnceLock::new()).collect(),
+        lock: Mutex::new(()),
+        done: Condvar::new(),
+        failed: AtomicBool::new(false),
+        error: Mutex::new(None),
+    };
+    let workers = threads().clamp(1, pool.tasks.len().max(1));
+    let mut parts = std::thread::scope(|s| {
+        let handles: Vec<_> = (1..workers).map(|_| s.spawn(|| pool.work())).collect();
+        let mut parts = pool.work();
+        for h in handles {
+            match h.join() {
+                Ok(p) => parts.extend(p),
+                Err(_) => pool.fail(anyhow!("a PNG thread panicked")),
+            }
+        }
+        parts
+    });
+    if let Some(e) = pool.error.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        return Err(e.context(format!("cannot draw {}", path.display())));
+    }
+    let height = heights.iter().sum();
+    match compression {
+        Compression::Fast => {
+            if heights.is_empty() {
+                parts.push((0, deflate_part(std::iter::empty::<[&[u8]; 0]>(), true)));
+            }
+            parts.sort_by_key(|(i, _)| *i);
+            let parts = parts
+                .into_iter()
+                .map(|(_, p)| p)
+                .collect::<std::io::Result<Vec<Part>>>()
+                .with_context(|| format!("cannot compress {}", path.display()))?;
+            save_png_idat(path, width, height, &zlib_join(&parts))
+        }
+        Compression::Small => {
+            let image: Vec<u8> = pool
+                .strips
+                .iter()
+                .flat_map(|s| s.get().map_or(&[][..], Vec::as_slice))
+                .copied()
+                .collect();
+            save_png(path, &image, width, height, Compression::Small)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use anyhow::bail;
+
+    /// Strip `s` of size w × h: a pattern that differs per strip and per pixel.
+    fn paint(s: usize, buf: &mut [u8], w: u32, h: u32) -> Result<()> {
+        for y in 0..h as usize {
+            for x in 0..w as usize {
+                let i = (y * w as usize + x) * 3;
+                if !(x + 2 * y + s).is_multiple_of(5) {
+                    buf[i] = (s * 40 + x) as u8;
+                    buf[i + 1] = (y * 3) as u8;
+                    buf[i + 2] = (x ^ y) as u8;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn decode(path: &Path) -> (u32, u32, Vec<u8>) {
+        let mut reader = png::Decoder::new(std::fs::File::open(path).unwrap())
+            .read_info()
+            .unwrap();
+        let mut out = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut out).unwrap();
+        out.truncate(info.buffer_size());
+        (info.width, info.height, out)
+    }
+
+    /// Strips shorter and longer than a deflate part, one row high, and none at all: both
+    /// compressions decode to the strips stacked, each painted on a white canvas of its
+    /// own size.
+    #[test]
+    fn strips_decode_to_the_strips_stacked() {
+        let dir = tempfile::tempdir().unwrap();
+        for heights in [vec![7, 230, 1, 101], vec![300], vec![1], vec![]] {
+            let width = 90;
+            let mut want = Vec::new();
+            for (s, &h) in heights.iter().enumerate() {
+                let mut buf = vec![255u8; width as usize * h as usize * 3];
+                paint(s, &mut buf, width, h).unwrap();
+                want.extend(buf);
+            }
+            for compression in [Compression::Fast, Compression::Small] {
+                let path = dir.path().join("s.png");
+                if heights.is_empty() {
+                    // A PNG must have at least one row: the encoder refuses.
+                    assert!(save_strips_png(&path, width, &heights, compression, paint).is_err());
+                    continue;
+                }
+                save_strips_png(&path, width, &heights, compression, paint).unwrap();
+                let (w, h, got) = decode(&path);
+                assert_eq!((w, h), (width, heights.iter().sum::<u32>()));
+                assert!(got == want, "{heights:?} {compression:?}");
+            }
+        }
+    }
+
+    /// A drawing that fails or panics is an error naming the strip; no file is written.
+    #[test]
+    fn a_failed_drawing_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.png");
+        let heights = [150; 6];
+        let fails = |s: usize, buf: &mut [u8], w: u32, h: u32| {
+            if s == 3 {
+                bail!("no ink");
+            }
+            paint(s, buf, w, h)
+        };
+        let e = save_strips_png(&path, 10, &heights, Compression::Fast, fails).unwrap_err();
+        assert!(format!("{e:#}").contains("strip 3: no ink"), "{e:#}");
+        let panics = |s: usize, buf: &mut [u8], w: u32, h: u32| {
+            assert!(s != 4, "boom");
+            paint(s, buf, w, h)
+        };
+        let e = save_strips_png(&path, 10, &heights, Compression::Small, panics).unwrap_err();
+        assert!(
+            format!("{e:#}").contains("drawing strip 4 panicked"),
+            "{e:#}"
+        );
+        assert!(!path.exists());
+    }
+}

@@ -584,6 +584,20 @@ impl Plant {
     #[inline(always)]
     fn step_checked(&mut self, h: f64, u: &[f64], d: &[f64]) {
         let m = self.n_inputs;
+        if self.dead_time == 0.0 && self.history.len() == 1 {
+            // No dead time: the input is in force over the whole step, and the delay line
+            // holds just it. The general path below ends in the same state: the new entry
+            // (age 0) is in force at once, no switch point splits the step, and the old
+            // entry retires — this is that path without the bookkeeping.
+            for (((vj, g), &uj), &s) in self.values.iter_mut().zip(&self.gain).zip(u).zip(&self.sat)
+            {
+                *vj = g * saturate(uj, s);
+            }
+            self.advance(h, 0, d, TIME_TOL * h);
+            self.history[0] = (0.0, 1.0, h);
+            self.update_outputs();
+            return;
+        }
         // This step's input enters the delay line with age 0.
         self.history.push_back((0.0, 0.0, h));
         for ((g, &uj), &s) in self.gain.iter().zip(u).zip(&self.sat) {

@@ -411,3 +411,41 @@ fn generator_matches_reference_xoshiro() {
     let got: Vec<u64> = (0..3).map(|_| r.next_u64()).collect();
     assert_eq!(got, [41943041, 58720359, 3588806011781223]);
 }
+
+/// The step without dead time takes a shortcut past the delay-line bookkeeping; a dead
+/// time of 1e-300 s (below every step's time tolerance, so the input is in force at once
+/// and the old entry retires, with the same numbers) takes the general path. With gains,
+/// saturation, a disturbance, varying step lengths (new and cached ZOH lengths, a short
+/// step) and noise, both give bit-identical outputs, states and delay-line values.
+#[test]
+fn no_dead_time_shortcut_equals_the_general_path() {
+    let ss = arm();
+    let with = |tau: f64| PlantParams {
+        gain: vec![1.1, 0.9],
+        dead_time: tau,
+        noise_std: 0.01,
+        u_sat: vec![30.0, f64::INFINITY],
+        ..PlantParams::arm()
+    };
+    let mut a = Plant::new(&ss, &with(0.0), &[0.2, -0.1]).unwrap();
+    let mut b = Plant::new(&ss, &with(1e-300), &[0.2, -0.1]).unwrap();
+    let mut rnd = crate::test_rng::uniform(0x5eed_0f_de1a);
+    let steps = [0.05, 0.05, 0.02, 0.05, 0.013, 0.05, 0.05, 0.1, 0.02];
+    for k in 0..600 {
+        let h = steps[k % steps.len()];
+        let u = [80.0 * rnd() - 40.0, 80.0 * rnd() - 40.0];
+        let d = [rnd() - 0.5, 0.0];
+        a.step(h, &u, &d).unwrap();
+        b.step(h, &u, &d).unwrap();
+        let (sa, sb) = (a.state(), b.state());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(a.outputs()), bits(b.outputs()), "step {k}");
+        assert_eq!(bits(&sa.x), bits(&sb.x), "step {k}");
+        assert_eq!(sa.history.len(), 1);
+        assert_eq!(bits(&sa.history[0].value), bits(&sb.history[0].value));
+        assert_eq!(
+            (sa.history[0].count, sa.history[0].count_h.to_bits()),
+            (sb.history[0].count, sb.history[0].count_h.to_bits())
+        );
+    }
+}

@@ -429,7 +429,7 @@ fn no_dead_time_shortcut_equals_the_general_path() {
     };
     let mut a = Plant::new(&ss, &with(0.0), &[0.2, -0.1]).unwrap();
     let mut b = Plant::new(&ss, &with(1e-300), &[0.2, -0.1]).unwrap();
-    let mut rnd = crate::test_rng::uniform(0x5eed_0f_de1a);
+    let mut rnd = crate::test_rng::uniform(0x5eed_0fde_1a2b);
     let steps = [0.05, 0.05, 0.02, 0.05, 0.013, 0.05, 0.05, 0.1, 0.02];
     for k in 0..600 {
         let h = steps[k % steps.len()];

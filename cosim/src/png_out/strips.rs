@@ -2,8 +2,8 @@
 //! rows of panels — written as a PNG by one pool of threads that both draws the strips and
 //! deflates their rows.
 //!
-//! The tasks are queued in an order where a strip's deflate parts follow the drawing of
-//! the next strip: while one thread deflates strip s, another draws strip s + 1, so
+//! The drawings are queued first, then the deflate parts: a thread that finds no strip
+//! left to draw deflates the strips already drawn while another still draws, so
 //! deflating overlaps drawing instead of waiting for the whole image. Each thread takes the
 //! next task when it is done with one (a thread on a slower core simply does fewer); a
 //! deflate part whose strip is still being drawn waits for it. The rows are deflated
@@ -26,7 +26,8 @@ use anyhow::{Context, Result, anyhow};
 use super::deflate::{Part, deflate_part, zlib_join};
 use super::{Compression, save_png, save_png_idat, threads};
 
-/// Rows per deflate part (a strip of 300 rows is deflated in three parts).
+/// Rows per deflate part: a strip of 300 rows is deflated in three parts (each part's
+/// compressor setup zeroes some 300 kB, so fewer, longer parts cost less).
 const PART_ROWS: u32 = 100;
 
 /// A task of the pool.
@@ -41,30 +42,24 @@ enum Task {
     },
 }
 
-/// The tasks for strips of `heights`: the drawing of strip s + 1 before the deflate
-/// parts of strip s (no deflate parts when `deflate` is false).
+/// The tasks for strips of `heights`: every drawing first, top to bottom, then the
+/// deflate parts in order (none when `deflate` is false). A thread that finds no drawing
+/// left deflates the strips drawn so far while the other still draws; the parts of the
+/// strip drawn last come last.
 fn tasks(heights: &[u32], deflate: bool) -> Vec<Task> {
     let n = heights.len();
-    let parts = |tasks: &mut Vec<Task>, s: usize| {
-        let h = heights[s];
-        let k = h.div_ceil(PART_ROWS).max(1);
-        for p in 0..k {
-            tasks.push(Task::Deflate {
-                s,
-                rows: p * h / k..(p + 1) * h / k,
-                last: s + 1 == n && p + 1 == k,
-            });
+    let mut tasks: Vec<Task> = (0..n).map(Task::Draw).collect();
+    if deflate {
+        for (s, &h) in heights.iter().enumerate() {
+            let k = h.div_ceil(PART_ROWS).max(1);
+            for p in 0..k {
+                tasks.push(Task::Deflate {
+                    s,
+                    rows: p * h / k..(p + 1) * h / k,
+                    last: s + 1 == n && p + 1 == k,
+                });
+            }
         }
-    };
-    let mut tasks = Vec::new();
-    for s in 0..n {
-        tasks.push(Task::Draw(s));
-        if deflate && s > 0 {
-            parts(&mut tasks, s - 1);
-        }
-    }
-    if deflate && n > 0 {
-        parts(&mut tasks, n - 1);
     }
     tasks
 }

@@ -8,15 +8,16 @@
 use flate2::{Compress, FlushCompress, Status};
 
 /// zlib level of [`super::Compression::Fast`]: on the run plot (1400×950, flat colours and
-/// anti-aliased text) unfiltered rows at level 2 take 3–4 ms on one core and 141 kB,
-/// against 3.4 ms and 180 kB at level 1, 5.0 ms and 134 kB at level 3, 5.6 ms and 280 kB
-/// for the RLE strategy, 20+ ms and 127 kB for adaptive filters at level 6, and 730 kB for
-/// the png crate's own fast mode (fdeflate).
-const FAST_LEVEL: u32 = 2;
+/// anti-aliased text, unfiltered rows) level 1 takes 2.4 ms on one core and 194 kB,
+/// against 3.1 ms and 152 kB at level 2, 4.2 ms and 144 kB at level 3 (Up or Sub filters:
+/// no faster, larger), 5.6 ms and 280 kB for the RLE strategy, 20+ ms and 127 kB for
+/// adaptive filters at level 6, 2.7–3.6 ms and 1–2.4 MB for fdeflate. In the hour's run
+/// level 1 makes the PNG phase 6.7 → 6.1 ms (25 interleaved runs) for 40 kB more.
+const FAST_LEVEL: u32 = 1;
 
-/// The zlib header zlib itself writes for levels 2–5 (deflate, 32 kB window, FLEVEL 1;
-/// the header is a multiple of 31, as RFC 1950 requires).
-const ZLIB_HEADER: [u8; 2] = [0x78, 0x5e];
+/// The zlib header zlib itself writes for levels 0–1 (deflate, 32 kB window, FLEVEL 0,
+/// "fastest"; the header is a multiple of 31, as RFC 1950 requires).
+const ZLIB_HEADER: [u8; 2] = [0x78, 0x01];
 
 /// One part of the image data, deflated: the raw deflate bytes, the Adler-32 of the
 /// part's uncompressed bytes (row filter bytes included) and their number.

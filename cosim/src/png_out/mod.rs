@@ -32,7 +32,7 @@ pub(crate) fn threads() -> usize {
 
 /// Write an RGB buffer as a PNG, creating the directory. [`Compression::Small`] uses the
 /// png crate's adaptive filters and best deflate; [`Compression::Fast`] writes unfiltered
-/// rows through fast zlib (level 2), deflated on one thread per core (at most four). Both are
+/// rows through fast zlib (level 1), deflated on one thread per core (at most four). Both are
 /// lossless: the pixels are the same.
 pub fn save_png(
     path: &Path,

@@ -78,10 +78,14 @@ impl Controller {
                     }
                 }
                 if let [t0, t1] = ut {
+                    // Accumulated in locals (registers), not through `ut`: the compiler
+                    // cannot tell the slices apart and would store both every column.
+                    let (mut a0, mut a1) = (*t0, *t1);
                     for (kj, &xj) in cols {
-                        *t0 -= kj[0] * xj;
-                        *t1 -= kj[1] * xj;
+                        a0 -= kj[0] * xj;
+                        a1 -= kj[1] * xj;
                     }
+                    (*t0, *t1) = (a0, a1);
                 } else {
                     for (kj, &xj) in cols {
                         for (t, &kij) in ut.iter_mut().zip(kj) {
@@ -116,8 +120,9 @@ impl Controller {
     /// Every entry is accumulated in the order of the `nalgebra` formulation
     /// (per block `gemv(1, A_b, x̂_b, 0)`, then `gemv(1, Bm, u + µ̂, 1)`, the Ad part, then
     /// `gemv(1, Kob, e, 1)`, with `e` from `gemv(−1, Cm, x̂m, 1)`), so the result is
-    /// bit-identical to it; the loops run over contiguous slices, and each Am block with
-    /// its rows of Bm and Kob is one register-blocked kernel (`blockmv`).
+    /// bit-identical to it; the loops run over contiguous slices, each Am block with its
+    /// rows of Bm is one register-blocked kernel (`blockmv`), and Kob·e is added to every
+    /// row at the end, so that only the end waits for the innovation's dependent chain.
     ///
     /// With a delay chain ([`crate::delay`], d = design_delay > 0) the plant blocks are
     /// driven by the oldest chain element ŵd instead of u + µ̂, the chain shifts
@@ -137,10 +142,13 @@ impl Controller {
         }
         let cols = self.cm.as_slice().chunks_exact(m).zip(&xm[..np]);
         if let [e0, e1] = e {
+            // In locals, as in `compute_move`.
+            let (mut a0, mut a1) = (*e0, *e1);
             for (cj, &xj) in cols {
-                *e0 -= cj[0] * xj;
-                *e1 -= cj[1] * xj;
+                a0 -= cj[0] * xj;
+                a1 -= cj[1] * xj;
             }
+            (*e0, *e1) = (a0, a1);
         } else {
             for (cj, &xj) in cols {
                 for (ei, &cij) in e.iter_mut().zip(cj) {
@@ -162,18 +170,11 @@ impl Controller {
         for &(off, size) in &self.blocks {
             let (blk, rest) = a.split_at(size * size);
             a = rest;
-            let extra = [
-                Cols {
-                    data: &bm[off..],
-                    ld: np,
-                    w,
-                },
-                Cols {
-                    data: &kob[off..],
-                    ld: nz,
-                    w: e,
-                },
-            ];
+            let extra = [Cols {
+                data: &bm[off..],
+                ld: np,
+                w,
+            }];
             block_mv(&mut zn[off..off + size], blk, &xm[off..off + size], &extra);
         }
         // The delay chain shifts: ŵ1(k+1) = u + µ̂, ŵi(k+1) = ŵ(i−1)(k).
@@ -208,9 +209,11 @@ impl Controller {
                 }
             }
         }
-        // + (Kob e)[np..] (the chain and ξ rows).
+        // + Kob e on every row, last (as gemv(1, Kob, e, 1) adds it): only here does the
+        // update wait for the innovation's chain of 2·np dependent subtractions, which
+        // thus runs beside the block products above instead of before them.
         for (kc, &ec) in kob.chunks_exact(nz).zip(e.iter()) {
-            axpy(&mut zn[np..nz], &kc[np..], ec);
+            axpy(&mut zn[..nz], &kc[..nz], ec);
         }
         std::mem::swap(&mut self.z, &mut self.z_next);
     }

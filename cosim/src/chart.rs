@@ -14,6 +14,7 @@ use plotters::prelude::*;
 
 use crate::plot::register_font;
 use crate::png_out::{Compression, save_png};
+use crate::text_cache::{CachedText, TextCache};
 
 /// A qualitative palette (matplotlib's tab10).
 pub const PALETTE: [RGBColor; 7] = [
@@ -155,7 +156,9 @@ pub fn write_figure(
     let height = title_h + panel_h * rows as u32;
     let mut buf = vec![255u8; (width * height * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        let text = TextCache::new();
+        let root = CachedText::new(BitMapBackend::with_buffer(&mut buf, (width, height)), &text)
+            .into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
         let (head, body) = root.split_vertically(title_h);
         head.titled(title, ("sans-serif", 22))
@@ -199,7 +202,7 @@ fn padded(lo: f64, hi: f64, log: bool) -> (f64, f64) {
 }
 
 /// Draws panel `p` into `area` (one cell of a figure).
-pub fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel) -> Result<()> {
+pub fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<()> {
     let (mut x0, mut x1) = p
         .x_range
         .or_else(|| data_range(p, true))
@@ -233,8 +236,8 @@ pub fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel) -> Re
     }
 }
 
-fn draw_with<X, Y>(
-    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+fn draw_with<DB: DrawingBackend, X, Y>(
+    area: &DrawingArea<DB, Shift>,
     p: &Panel,
     x: X,
     y: Y,

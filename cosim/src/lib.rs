@@ -33,3 +33,4 @@ pub mod signal;
 pub mod ssp;
 pub mod stream;
 pub mod system;
+pub mod text_cache;

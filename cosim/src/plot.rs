@@ -21,15 +21,24 @@ pub use crate::png_out::{Compression, save_png};
 use crate::recording::Recording;
 use crate::report::last_period;
 use crate::system::{Node, System};
+use crate::text_cache::{CachedText, TextCache};
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// The family the embedded font is registered as.
+pub(crate) const FONT_FAMILY: &str = "sans-serif";
+
+/// The embedded font, parsed (for [`crate::text_cache`]).
+pub(crate) fn font() -> ab_glyph::FontRef<'static> {
+    ab_glyph::FontRef::try_from_slice(FONT).expect("the embedded DejaVu Sans parses")
+}
 
 /// Register the embedded DejaVu Sans as plotters' "sans-serif" (once per process); every
 /// chart of the workspace draws its text with it.
 pub fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+        let _ = plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT);
     });
 }
 
@@ -197,8 +206,9 @@ impl RunFigure {
     ///
     /// The title strip, every row of panels and the bottom panel are strips drawn each on
     /// a canvas of its own by one pool of threads that also deflates the rows, each strip
-    /// while the next is drawn ([`save_strips_png`]). A panel draws only inside its own
-    /// cell's rows, so the pixels are those of drawing the whole figure on one canvas.
+    /// while the next is drawn ([`save_strips_png`]); every glyph is rasterized once
+    /// ([`crate::text_cache`]). A panel draws only inside its own cell's rows, so the
+    /// pixels are those of drawing the whole figure on one canvas with plotters' own text.
     pub fn write(&self, path: &Path, compression: Compression) -> Result<()> {
         register_font();
         let ncols = self.columns.len().max(1);
@@ -209,8 +219,11 @@ impl RunFigure {
         if self.bottom.is_some() {
             heights.push(PANEL_H);
         }
+        // Each glyph is rasterized once for the whole figure.
+        let text = TextCache::new();
         let draw = |s: usize, buf: &mut [u8], w: u32, h: u32| -> Result<()> {
-            let root = BitMapBackend::with_buffer(buf, (w, h)).into_drawing_area();
+            let root =
+                CachedText::new(BitMapBackend::with_buffer(buf, (w, h)), &text).into_drawing_area();
             if s == 0 {
                 root.titled(&self.title, ("sans-serif", 24))
                     .map_err(|e| anyhow!("plot: {e}"))?;

@@ -248,6 +248,9 @@ mod tests {
     use plotters::prelude::*;
     use plotters::style::text_anchor::Pos;
 
+    /// One backend's `draw_text`.
+    type DrawText<'b> = dyn FnMut(&str, &TextStyle<'_>, (i32, i32)) + 'b;
+
     /// Texts of several sizes, colours (opaque and translucent), anchors and rotations,
     /// some at the canvas's edges (cut off), drawn twice over a pattern: with plotters'
     /// own text path and with the kept glyphs. The two images are the same.
@@ -274,7 +277,7 @@ mod tests {
             let cache = TextCache::new();
             {
                 let bitmap = BitMapBackend::with_buffer(&mut buf, (w, h));
-                let mut any: Box<dyn FnMut(&str, &TextStyle<'_>, (i32, i32))> = if cached {
+                let mut any: Box<DrawText<'_>> = if cached {
                     let mut b = CachedText::new(bitmap, &cache);
                     Box::new(move |t, s, p| b.draw_text(t, s, p).unwrap())
                 } else {

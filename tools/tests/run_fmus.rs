@@ -372,6 +372,16 @@ fn a_run_leaves_no_unpacked_fmu_behind() {
 fn a_run_keeping_its_last_rows_holds_those_of_the_whole_run() {
     use cosim::master::Keep;
     cosim::logging::init(0);
+    let keeping = |sys: &System, keep: Keep| {
+        master::run(
+            sys,
+            &RunOptions {
+                keep,
+                ..RunOptions::default()
+            },
+        )
+        .unwrap()
+    };
     let same_rows = |all: &rec_mod::Recording, part: &rec_mod::Recording, what: &str| {
         let n = part.time.len();
         assert_eq!(part.first + n, all.time.len(), "{what}: the last rows");
@@ -398,25 +408,14 @@ fn a_run_keeping_its_last_rows_holds_those_of_the_whole_run() {
     let all = master::run(&sys, &RunOptions::default()).unwrap();
     assert_eq!((all.rows, all.recording.time.len()), (26, 26));
     for n in [1, 7, 25, 26, 27, 101] {
-        let opts = RunOptions {
-            keep: Keep::Last(n),
-            ..RunOptions::default()
-        };
-        let part = master::run(&sys, &opts).unwrap();
+        let part = keeping(&sys, Keep::Last(n));
         assert!(part.failure.is_some());
         assert_eq!(part.rows, 26);
         assert_eq!(part.recording.time.len(), n.min(26), "Last({n})");
         same_rows(&all.recording, &part.recording, &format!("Last({n})"));
     }
     // Without a [report], LastPeriod keeps every row.
-    let part = master::run(
-        &sys,
-        &RunOptions {
-            keep: Keep::LastPeriod,
-            ..RunOptions::default()
-        },
-    )
-    .unwrap();
+    let part = keeping(&sys, Keep::LastPeriod);
     assert_eq!(part.recording.time.len(), 26);
 
     // A report period given in seconds (7.5 s: 150 rows and the one before), and one
@@ -432,14 +431,7 @@ fn a_run_keeping_its_last_rows_holds_those_of_the_whole_run() {
             ),
         );
         let all = master::run(&sys, &RunOptions::default()).unwrap();
-        let part = master::run(
-            &sys,
-            &RunOptions {
-                keep: Keep::LastPeriod,
-                ..RunOptions::default()
-            },
-        )
-        .unwrap();
+        let part = keeping(&sys, Keep::LastPeriod);
         assert_eq!(part.rows, 1201);
         assert_eq!(part.recording.time.len(), rows, "period {period}");
         same_rows(&all.recording, &part.recording, &format!("period {period}"));

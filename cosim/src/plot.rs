@@ -205,8 +205,8 @@ impl RunFigure {
     /// 50 px title strip).
     ///
     /// The title strip, every row of panels and the bottom panel are strips drawn each on
-    /// a canvas of its own by one pool of threads that also deflates the rows, each strip
-    /// while the next is drawn ([`save_strips_png`]); every glyph is rasterized once
+    /// a canvas of its own by one pool of threads that also deflates the strips drawn
+    /// while others are still being drawn ([`save_strips_png`]); every glyph is rasterized once
     /// ([`crate::text_cache`]). A panel draws only inside its own cell's rows, so the
     /// pixels are those of drawing the whole figure on one canvas with plotters' own text.
     pub fn write(&self, path: &Path, compression: Compression) -> Result<()> {

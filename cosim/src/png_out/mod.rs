@@ -2,8 +2,8 @@
 //!
 //! The fast path deflates the image in horizontal parts on several threads
 //! ([`deflate`], as pigz does). An image of separately drawn horizontal strips (a
-//! figure's title and rows of panels) is drawn and deflated by one pool of threads, each
-//! strip's deflate overlapping the drawing of the next ([`strips`]).
+//! figure's title and rows of panels) is drawn and deflated by one pool of threads, the
+//! strips already drawn deflated while others are still being drawn ([`strips`]).
 
 mod deflate;
 mod strips;

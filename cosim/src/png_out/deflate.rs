@@ -27,13 +27,6 @@ pub(super) struct Part {
     len: u64,
 }
 
-/// Deflate `rows` (whole rows of `row_bytes` bytes each) as PNG image data with filter
-/// type 0 (None) on every row; `last` ends the stream, otherwise the part ends with a sync
-/// flush so that the next part can follow it.
-fn deflate_rows(rows: &[u8], row_bytes: usize, last: bool) -> std::io::Result<Part> {
-    deflate_part(rows.chunks(row_bytes.max(1)).map(std::iter::once), last)
-}
-
 /// Deflate image rows, each given as the byte slices it is made of left to right (the
 /// pieces of a [`super::Mosaic`] strip, or one slice), as PNG image data with filter type 0
 /// (None) on every row; `last` ends the stream, otherwise the part ends with a sync flush
@@ -113,54 +106,4 @@ pub(super) fn zlib_join(parts: &[Part]) -> Vec<u8> {
     }
     z.extend_from_slice(&adler.to_be_bytes());
     z
-}
-
-/// The zlib stream of the unfiltered image data of `buf`, deflated in up to `parts`
-/// horizontal parts by `workers` threads, each taking the next part when it is done with
-/// one (so a thread on a busier or slower core simply does fewer).
-pub(super) fn zlib_unfiltered_rows(
-    buf: &[u8],
-    row_bytes: usize,
-    parts: usize,
-    workers: usize,
-) -> std::io::Result<Vec<u8>> {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let row_bytes = row_bytes.max(1);
-    let rows = buf.len().div_ceil(row_bytes);
-    let per = rows.div_ceil(parts.clamp(1, rows.max(1))).max(1);
-    let chunks: Vec<&[u8]> = buf.chunks(per * row_bytes).collect();
-    let last = chunks.len().saturating_sub(1);
-    let next = AtomicUsize::new(0);
-    let work = || {
-        let mut done = Vec::new();
-        loop {
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            let Some(c) = chunks.get(i) else {
-                return done;
-            };
-            done.push((i, deflate_rows(c, row_bytes, i == last)));
-        }
-    };
-    let mut done = std::thread::scope(|s| {
-        let handles: Vec<_> = (1..workers.clamp(1, chunks.len().max(1)))
-            .map(|_| s.spawn(work))
-            .collect();
-        let mut done = work();
-        for h in handles {
-            match h.join() {
-                Ok(d) => done.extend(d),
-                Err(_) => return Err(std::io::Error::other("a deflate thread panicked")),
-            }
-        }
-        Ok(done)
-    })?;
-    if chunks.is_empty() {
-        done.push((0, deflate_rows(&[], row_bytes, true)));
-    }
-    done.sort_by_key(|(i, _)| *i);
-    let parts = done
-        .into_iter()
-        .map(|(_, p)| p)
-        .collect::<std::io::Result<Vec<Part>>>()?;
-    Ok(zlib_join(&parts))
 }

@@ -10,8 +10,6 @@ mod strips;
 
 pub use strips::save_strips_png;
 
-use deflate::zlib_unfiltered_rows;
-
 use std::path::Path;
 
 use anyhow::{Context, Result};
@@ -25,15 +23,15 @@ pub enum Compression {
     Small,
 }
 
-/// How many threads the fast deflate of a whole buffer uses.
+/// How many threads the fast deflate uses.
 pub(crate) fn threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
 }
 
 /// Write an RGB buffer as a PNG, creating the directory. [`Compression::Small`] uses the
 /// png crate's adaptive filters and best deflate; [`Compression::Fast`] writes unfiltered
-/// rows through fast zlib (level 1), deflated on one thread per core (at most four). Both are
-/// lossless: the pixels are the same.
+/// rows through fast zlib (level 1), deflated in parts of 100 rows on one thread per core
+/// (at most four; [`strips`]). Both are lossless: the pixels are the same.
 pub fn save_png(
     path: &Path,
     buf: &[u8],
@@ -50,13 +48,7 @@ pub fn save_png(
                 w.finish()
             })
         }),
-        Compression::Fast => {
-            // Four parts per thread: taken as threads come free, they even out cores of
-            // unequal speed (a sync flush per part costs < 1 % in size).
-            let idat = zlib_unfiltered_rows(buf, width as usize * 3, 4 * threads(), threads())
-                .with_context(|| format!("cannot compress {}", path.display()))?;
-            save_png_idat(path, width, height, &idat)
-        }
+        Compression::Fast => strips::save_fast_png(path, buf, width, height),
     }
 }
 
@@ -95,7 +87,7 @@ fn write_png(
 
 #[cfg(test)]
 mod tests {
-    use super::deflate::zlib_unfiltered_rows;
+    use super::deflate::{Part, deflate_part, zlib_join};
     use super::*;
     use std::io::Read;
 
@@ -146,7 +138,7 @@ mod tests {
     }
 
     /// The image data deflated in 1 to 7 parts (one row a part, and parts of unequal
-    /// length) by 1 to 3 threads is one valid zlib stream: zlib's own decoder (which checks the Adler-32
+    /// length) is one valid zlib stream: zlib's own decoder (which checks the Adler-32
     /// trailer) inflates it to the filter-0 rows built here byte by byte.
     #[test]
     fn parts_join_into_one_zlib_stream() {
@@ -158,13 +150,24 @@ mod tests {
             want.push(0);
             want.extend_from_slice(row);
         }
-        for (parts, workers) in (1..=7).flat_map(|p| [(p, 1), (p, 2), (p, 3)]) {
-            let z = zlib_unfiltered_rows(&buf, row_bytes, parts, workers).unwrap();
+        for parts in 1..=7 {
+            let rows: Vec<&[u8]> = buf.chunks(row_bytes).collect();
+            let per = rows.len().div_ceil(parts);
+            let chunks: Vec<&[&[u8]]> = rows.chunks(per).collect();
+            let deflated: Vec<Part> = chunks
+                .iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    deflate_part(c.iter().map(|r| std::iter::once(*r)), i + 1 == chunks.len())
+                        .unwrap()
+                })
+                .collect();
+            let z = zlib_join(&deflated);
             let mut got = Vec::new();
             flate2::read::ZlibDecoder::new(&z[..])
                 .read_to_end(&mut got)
-                .unwrap_or_else(|e| panic!("{parts} parts, {workers} workers: {e}"));
-            assert_eq!(got, want, "{parts} parts, {workers} workers");
+                .unwrap_or_else(|e| panic!("{parts} parts: {e}"));
+            assert_eq!(got, want, "{parts} parts");
             // A wrong checksum is refused: the trailer is checked, not ignored.
             let mut bad = z.clone();
             *bad.last_mut().unwrap() ^= 1;

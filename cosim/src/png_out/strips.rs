@@ -9,12 +9,14 @@
 //! deflate part whose strip is still being drawn waits for it. The rows are deflated
 //! straight from the strips' buffers, so the image is never assembled.
 //! [`super::Compression::Small`] draws the strips the same way, joins them and writes with
-//! the best deflate.
+//! the best deflate. [`super::save_png`]'s fast path is the same pool over one strip that
+//! is given instead of drawn.
 //!
 //! Whole-width strips rather than each panel on a canvas of its own: a panel's last x
 //! tick label reaches a few pixels into its neighbour's cell, which a canvas of the
 //! panel's own size would cut off.
 
+use std::borrow::Cow;
 use std::ops::Range;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
@@ -42,13 +44,17 @@ enum Task {
     },
 }
 
-/// The tasks for strips of `heights`: every drawing first, top to bottom, then the
-/// deflate parts in order (none when `deflate` is false). A thread that finds no drawing
-/// left deflates the strips drawn so far while the other still draws; the parts of the
-/// strip drawn last come last.
-fn tasks(heights: &[u32], deflate: bool) -> Vec<Task> {
+/// The tasks for strips of `heights`: every drawing first (when `draw`), top to bottom,
+/// then the deflate parts in order (none when `deflate` is false). A thread that finds no
+/// drawing left deflates the strips drawn so far while the other still draws; the parts
+/// of the strip drawn last come last.
+fn tasks(heights: &[u32], draw: bool, deflate: bool) -> Vec<Task> {
     let n = heights.len();
-    let mut tasks: Vec<Task> = (0..n).map(Task::Draw).collect();
+    let mut tasks: Vec<Task> = if draw {
+        (0..n).map(Task::Draw).collect()
+    } else {
+        Vec::new()
+    };
     if deflate {
         for (s, &h) in heights.iter().enumerate() {
             let k = h.div_ceil(PART_ROWS).max(1);
@@ -71,8 +77,8 @@ struct Pool<'a, F> {
     tasks: Vec<Task>,
     next: AtomicUsize,
     draw: &'a F,
-    /// The drawn strips (RGB rows of the image's width).
-    strips: Vec<OnceLock<Vec<u8>>>,
+    /// The strips (RGB rows of the image's width): drawn here, or given.
+    strips: Vec<OnceLock<Cow<'a, [u8]>>>,
     /// Signalled whenever a strip is drawn or a drawing failed.
     lock: Mutex<()>,
     done: Condvar,
@@ -111,7 +117,7 @@ where
         };
         match catch_unwind(AssertUnwindSafe(run)) {
             Ok(Ok(buf)) => {
-                let _ = self.strips[s].set(buf);
+                let _ = self.strips[s].set(Cow::Owned(buf));
                 self.signal();
             }
             Ok(Err(e)) => self.fail(e.context(format!("strip {s}"))),
@@ -172,13 +178,47 @@ pub fn save_strips_png<F>(
 where
     F: Fn(usize, &mut [u8], u32, u32) -> Result<()> + Sync,
 {
+    run(path, width, heights, compression, &draw, None)
+}
+
+/// The RGB image `buf` (`height` rows of `width` pixels) written with
+/// [`Compression::Fast`] by the same pool: one strip, given rather than drawn, deflated
+/// in parts by every thread.
+pub(super) fn save_fast_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> {
+    let nothing = |_: usize, _: &mut [u8], _: u32, _: u32| Ok(());
+    run(
+        path,
+        width,
+        &[height],
+        Compression::Fast,
+        &nothing,
+        Some(buf),
+    )
+}
+
+/// The pool over strips of `heights`: drawn with `draw`, or the one strip `given`.
+fn run<F>(
+    path: &Path,
+    width: u32,
+    heights: &[u32],
+    compression: Compression,
+    draw: &F,
+    given: Option<&[u8]>,
+) -> Result<()>
+where
+    F: Fn(usize, &mut [u8], u32, u32) -> Result<()> + Sync,
+{
+    let strips: Vec<OnceLock<Cow<'_, [u8]>>> = heights.iter().map(|_| OnceLock::new()).collect();
+    if let (Some(buf), Some(first)) = (given, strips.first()) {
+        let _ = first.set(Cow::Borrowed(buf));
+    }
     let pool = Pool {
         width,
         heights,
-        tasks: tasks(heights, compression == Compression::Fast),
+        tasks: tasks(heights, given.is_none(), compression == Compression::Fast),
         next: AtomicUsize::new(0),
-        draw: &draw,
-        strips: heights.iter().map(|_| OnceLock::new()).collect(),
+        draw,
+        strips,
         lock: Mutex::new(()),
         done: Condvar::new(),
         failed: AtomicBool::new(false),
@@ -217,7 +257,7 @@ where
             let image: Vec<u8> = pool
                 .strips
                 .iter()
-                .flat_map(|s| s.get().map_or(&[][..], Vec::as_slice))
+                .flat_map(|s| s.get().map_or(&[][..], |c| &c[..]))
                 .copied()
                 .collect();
             save_png(path, &image, width, height, Compression::Small)

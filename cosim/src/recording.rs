@@ -31,7 +31,7 @@ impl Column {
     /// false, the first String) until written. Zero rather than NaN: a zeroed buffer is
     /// mapped lazily by the allocator (calloc), so megabytes for a long run cost nothing
     /// until the run writes them (a NaN fill took ~2 ms of the hour's initialization);
-    /// rows a run does not reach are cut off by [`Recording::truncate`] anyway.
+    /// rows a run does not reach are cut off by [`Recording::finish_ring`] anyway.
     pub fn with_rows(ty: VarType, rows: usize) -> Column {
         match ty {
             VarType::Real => Column::Real(vec![0.0; rows]),
@@ -155,14 +155,6 @@ impl Recording {
             .iter()
             .position(|n| n == name)
             .map(|i| &self.columns[i])
-    }
-
-    /// Keep the first `rows` rows.
-    pub fn truncate(&mut self, rows: usize) {
-        self.time.truncate(rows);
-        for c in &mut self.columns {
-            c.truncate(rows);
-        }
     }
 
     /// After a run of `rows` rows whose row k went to row k mod `capacity` of every

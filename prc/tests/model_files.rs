@@ -1,22 +1,18 @@
 //! Malformed model files give errors that name the element and the problem
 //! (docs/interface.md §2: the model lives in a user-editable TOML file).
 
-use std::path::PathBuf;
-
 use prc::model::TfModel;
 use prc::realization::ccf16;
 
 const ARM: &str = include_str!("../../models/arm.toml");
 
-/// Writes `text` to a fresh file in the temp dir and reads it back as a model.
+/// Writes `text` to a file in a fresh temporary folder (removed on return, also when a
+/// test fails) and reads it back as a model.
 fn load(tag: &str, text: &str) -> Result<TfModel, String> {
-    let dir = std::env::temp_dir().join(format!("prc-model-files-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path: PathBuf = dir.join(format!("{tag}.toml"));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(format!("{tag}.toml"));
     std::fs::write(&path, text).unwrap();
-    let r = TfModel::from_file(&path).map_err(|e| e.to_string());
-    std::fs::remove_file(&path).unwrap();
-    r
+    TfModel::from_file(&path).map_err(|e| e.to_string())
 }
 
 /// The arm file with the table `[elem]` given a new body.

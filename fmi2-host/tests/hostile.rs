@@ -3,31 +3,15 @@
 //! and a logger called with NULL and undefined arguments must come back as values and
 //! errors — never undefined behaviour, a panic or a crash.
 
-use std::path::PathBuf;
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 
 use fmi2_host::instance::co_simulation::StatusKind;
 use fmi2_host::instance::{InstantiateError, InstantiateOptions};
 use fmi2_host::library::{Library, LoadError};
 use fmi2_host::{CallError, Instance, Logger, StepStatus};
 
-/// Build the hostile library once per test binary.
-fn hostile_so() -> &'static PathBuf {
-    static SO: OnceLock<PathBuf> = OnceLock::new();
-    SO.get_or_init(|| {
-        let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/hostile/hostile.c");
-        let out = std::env::temp_dir().join(format!("fmi2-host-hostile-{}.so", std::process::id()));
-        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-        let st = std::process::Command::new(cc)
-            .args(["-shared", "-fPIC", "-O1", "-o"])
-            .arg(&out)
-            .arg(&src)
-            .status()
-            .expect("a C compiler (cc) to build the hostile test library");
-        assert!(st.success(), "compiling {}", src.display());
-        out
-    })
-}
+mod support;
+use support::hostile_so;
 
 fn library() -> Arc<Library> {
     Arc::new(Library::load(hostile_so()).expect("the hostile library loads"))

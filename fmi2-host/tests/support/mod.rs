@@ -1,12 +1,13 @@
-//! Archive builders shared by the archive test crates: the `zip` writer for ordinary
-//! entries, byte patches for the forms it will not write, a hand-made deflate bomb,
-//! and a sandbox whose temporary-folder parent the tests inspect.
+//! What the test crates share: archive builders (the `zip` writer for ordinary entries,
+//! byte patches for the forms it will not write, a hand-made deflate bomb), a sandbox
+//! whose temporary-folder parent the tests inspect, and the hostile test library.
 
 // Each test crate uses a different subset of these helpers.
 #![allow(dead_code)]
 
 use std::io::{Cursor, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use fmi2_host::archive::{ArchiveError, ArchiveLimits, FmuDir};
 use zip::write::SimpleFileOptions;
@@ -199,4 +200,29 @@ pub fn deflate_entry_archive(stream: &[u8], declared: u32, crc: u32) -> Vec<u8> 
         set_u32(r, 24, declared);
     });
     bytes
+}
+
+/// The hostile library (`hostile/hostile.c`), compiled once per test binary with the
+/// system C compiler into cargo's scratch folder for integration tests (`target/tmp`):
+/// a static is never dropped, so a file in the temporary folder would outlive the run.
+/// Written under a name of this process and renamed into place, so test binaries
+/// running at the same time never load a half-written library.
+pub fn hostile_so() -> &'static Path {
+    static SO: OnceLock<PathBuf> = OnceLock::new();
+    SO.get_or_init(|| {
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/hostile/hostile.c");
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+        let part = dir.join(format!("fmi2-host-hostile-{}.so.part", std::process::id()));
+        let out = dir.join("fmi2-host-hostile.so");
+        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+        let st = std::process::Command::new(cc)
+            .args(["-shared", "-fPIC", "-O1", "-o"])
+            .arg(&part)
+            .arg(&src)
+            .status()
+            .expect("a C compiler (cc) to build the hostile test library");
+        assert!(st.success(), "compiling {}", src.display());
+        std::fs::rename(&part, &out).expect("renaming the hostile library into place");
+        out
+    })
 }

@@ -13,7 +13,6 @@
 //! Also here: the size limit and deep nesting (the parser's recursion limit).
 
 use std::path::Path;
-use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use cosim::signal::SignalTable;
@@ -64,24 +63,22 @@ const CSV_TOKENS: &[&str] = &[
     "a", "é", "\u{0}", "\t", "u1", "true", ".", "-", "+", "0x10",
 ];
 
-fn stub_dir() -> &'static Path {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let d = tempfile::tempdir().unwrap();
-        for f in ["ArmPlant.fmu", "Counter.fmu"] {
-            std::fs::write(d.path().join(f), b"").unwrap();
-        }
-        std::fs::write(d.path().join("drive.csv"), "time,u1,u2\n0,0.1,0\n1,0.2,0\n").unwrap();
-        d
-    })
-    .path()
+/// The folder the system files are read in: stub FMUs and a signal file. One per test,
+/// removed when it ends (a folder in a static would never be).
+fn stub_dir() -> tempfile::TempDir {
+    let d = tempfile::tempdir().unwrap();
+    for f in ["ArmPlant.fmu", "Counter.fmu"] {
+        std::fs::write(d.path().join(f), b"").unwrap();
+    }
+    std::fs::write(d.path().join("drive.csv"), "time,u1,u2\n0,0.1,0\n1,0.2,0\n").unwrap();
+    d
 }
 
-fn load(text: &str) -> Result<system::System, SystemError> {
+fn load(dir: &Path, text: &str) -> Result<system::System, SystemError> {
     let src = Source {
         name: "sys.toml".into(),
         text,
-        base_dir: stub_dir().to_path_buf(),
+        base_dir: dir.to_path_buf(),
     };
     system::load(&src, &Overrides::default(), &common::loader)
 }
@@ -99,9 +96,9 @@ fn signal_error_named(e: &str) -> bool {
 }
 
 /// One system-file case; `Ok(true)` if it loaded.
-fn system_case(text: &str) -> Result<bool, TestCaseError> {
+fn system_case(dir: &Path, text: &str) -> Result<bool, TestCaseError> {
     let t0 = Instant::now();
-    let r = load(text);
+    let r = load(dir, text);
     let dt = t0.elapsed();
     prop_assert!(dt < Duration::from_secs(1), "{dt:?} for {text:?}");
     match r {
@@ -136,8 +133,9 @@ fn signal_case(text: &str) -> Result<bool, TestCaseError> {
 
 /// Run `cases` of each generator for both readers; (cases, accepted) per reader.
 fn fuzz(cases: u32) -> [(u32, u32); 2] {
+    let dir = stub_dir();
     let sys = fuzz::count_accepted(cases, fuzz::texts(SEED, sys_tokens(), 5), |t| {
-        system_case(t)
+        system_case(dir.path(), t)
     });
     let sig = fuzz::count_accepted(cases, fuzz::texts(CSV_SEED, CSV_TOKENS.to_vec(), 5), |t| {
         signal_case(t)
@@ -147,7 +145,7 @@ fn fuzz(cases: u32) -> [(u32, u32); 2] {
 
 #[test]
 fn the_seeds_are_valid() {
-    if let Err(e) = load(SEED) {
+    if let Err(e) = load(stub_dir().path(), SEED) {
         panic!("{e}");
     }
     let t = SignalTable::parse(CSV_SEED).unwrap();
@@ -174,9 +172,9 @@ fn hundred_thousand_cases_per_reader() {
     );
 }
 
-fn assert_refused(text: &str, what: &str) {
+fn assert_refused(dir: &Path, text: &str, what: &str) {
     let t0 = Instant::now();
-    match load(text) {
+    match load(dir, text) {
         Ok(_) => panic!("{what}: accepted"),
         Err(e) => {
             assert!(
@@ -195,26 +193,30 @@ fn assert_refused(text: &str, what: &str) {
 fn deep_nesting_is_an_error_not_a_stack_overflow() {
     let n = 10_000;
     let [arrays, tables, dotted] = fuzz::deep_toml(n);
-    assert_refused(&format!("x = {}\n", arrays.1), arrays.0);
-    assert_refused(&format!("x = {}\n", tables.1), tables.0);
+    let d = stub_dir();
+    let dir = d.path();
+    assert_refused(dir, &format!("x = {}\n", arrays.1), arrays.0);
+    assert_refused(dir, &format!("x = {}\n", tables.1), tables.0);
     assert_refused(
+        dir,
         &format!("[[{}]]\n", dotted.1),
         "a 10 000-deep [[a.a...]] header",
     );
-    assert_refused(&format!("{} = 1\n", dotted.1), dotted.0);
+    assert_refused(dir, &format!("{} = 1\n", dotted.1), dotted.0);
     let params = format!(
         "stop = 1.0\nstep = 0.1\n[[components]]\nname = \"C\"\nfmu = \"Counter.fmu\"\nparameters = {{ label = {} }}\n",
         arrays.1
     );
-    assert_refused(&params, "a deep parameter value");
+    assert_refused(dir, &params, "a deep parameter value");
 }
 
 #[test]
 fn a_file_over_the_limit_is_refused_before_parsing() {
     // 50 MB of a comment: valid TOML, but over the limit.
     let big = format!("{SEED}#{}\n", "x".repeat(50 << 20));
+    let stubs = stub_dir();
     let t0 = Instant::now();
-    let e = load(&big).expect_err("refused");
+    let e = load(stubs.path(), &big).expect_err("refused");
     assert!(
         t0.elapsed() < Duration::from_millis(500),
         "{:?}",
@@ -235,5 +237,5 @@ fn a_file_over_the_limit_is_refused_before_parsing() {
         "{SEED}#{}\n",
         "x".repeat(system::MAX_FILE_SIZE - SEED.len() - 3)
     );
-    assert!(load(&fits).is_ok());
+    assert!(load(stubs.path(), &fits).is_ok());
 }

@@ -13,7 +13,6 @@
 //! `cargo test --release -p cosim --test ssp_fuzz -- --ignored --nocapture`.
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use cosim::ssp;
@@ -97,22 +96,17 @@ const TOKENS: &[&str] = &[
     ".",
 ];
 
-/// The package folder: stub FMUs (empty files the stub loader knows by name) and the
-/// `.ssv`; each case writes the files it mutates.
-fn package() -> &'static Path {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(common::stub_package).path()
+/// The SSD in `dir`, a test's own package folder (`common::stub_package`: stub FMUs,
+/// empty files the stub loader knows by name, and the `.ssv`; removed when the test
+/// ends, which a folder in a static never is). Each case writes the files it mutates.
+fn ssd_path(dir: &Path) -> PathBuf {
+    dir.join("SystemStructure.ssd")
 }
 
-fn ssd_path() -> PathBuf {
-    package().join("SystemStructure.ssd")
-}
-
-fn load(ssd: &[u8], ssv: &[u8]) -> Result<ssp::SspSystem, SystemError> {
-    let dir = package();
+fn load(dir: &Path, ssd: &[u8], ssv: &[u8]) -> Result<ssp::SspSystem, SystemError> {
     std::fs::write(dir.join("resources/ctrl set.ssv"), ssv).unwrap();
-    std::fs::write(ssd_path(), ssd).unwrap();
-    ssp::load(&ssd_path(), None, &Overrides::default(), &common::loader)
+    std::fs::write(ssd_path(dir), ssd).unwrap();
+    ssp::load(&ssd_path(dir), None, &Overrides::default(), &common::loader)
 }
 
 /// Whether `rest` starts with `file:<line>`.
@@ -127,7 +121,7 @@ fn file_line(rest: &str, file: &str) -> bool {
 }
 
 /// Whether a rendered problem names where it is.
-fn names_a_place(p: &str) -> bool {
+fn names_a_place(dir: &Path, p: &str) -> bool {
     let Some(rest) = p.strip_prefix("  ") else {
         return false;
     };
@@ -139,7 +133,7 @@ fn names_a_place(p: &str) -> bool {
     }
     // The package or one of its files as a whole: the message names the element or
     // attribute (`ssd:DefaultExperiment stopTime`) or the file.
-    let whole = ssd_path().display().to_string();
+    let whole = ssd_path(dir).display().to_string();
     let msg = rest
         .strip_prefix(whole.as_str())
         .or_else(|| rest.strip_prefix("SystemStructure.ssd"))
@@ -162,9 +156,9 @@ fn nest(depth: usize, _: usize) -> String {
 }
 
 /// One case; `Ok(true)` if it loaded.
-fn case(ssd: &[u8], ssv: &[u8]) -> Result<bool, TestCaseError> {
+fn case(dir: &Path, ssd: &[u8], ssv: &[u8]) -> Result<bool, TestCaseError> {
     let t0 = Instant::now();
-    let r = load(ssd, ssv);
+    let r = load(dir, ssd, ssv);
     let dt = t0.elapsed();
     let show = || {
         format!(
@@ -179,7 +173,7 @@ fn case(ssd: &[u8], ssv: &[u8]) -> Result<bool, TestCaseError> {
         Err(e) => {
             prop_assert!(!e.problems.is_empty());
             for p in &e.problems {
-                prop_assert!(names_a_place(p), "no place in {p:?}\nfor {}", show());
+                prop_assert!(names_a_place(dir, p), "no place in {p:?}\nfor {}", show());
             }
             Ok(false)
         }
@@ -188,29 +182,27 @@ fn case(ssd: &[u8], ssv: &[u8]) -> Result<bool, TestCaseError> {
 
 /// Run `cases` mutations of the SSD and of the SSV; (cases, accepted) per file.
 fn fuzz(cases: u32) -> [(u32, u32); 2] {
+    let package = common::stub_package();
+    let dir = package.path();
     let ssd = fuzz::count_accepted(cases, fuzz::byte_texts(SSD.into(), TOKENS, nest), |ssd| {
-        case(ssd, SSV.as_bytes())
+        case(dir, ssd, SSV.as_bytes())
     });
     let ssv = fuzz::count_accepted(cases, fuzz::byte_texts(SSV.into(), TOKENS, nest), |ssv| {
-        case(SSD.as_bytes(), ssv)
+        case(dir, SSD.as_bytes(), ssv)
     });
     [(cases, ssd), (cases, ssv)]
 }
 
-// One test runs the fuzzer at a time: the cases share the package folder.
-static FOLDER: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
 #[test]
 fn the_seeds_are_valid() {
-    let _g = FOLDER.lock().unwrap_or_else(|e| e.into_inner());
-    if let Err(e) = load(SSD.as_bytes(), SSV.as_bytes()) {
+    let package = common::stub_package();
+    if let Err(e) = load(package.path(), SSD.as_bytes(), SSV.as_bytes()) {
         panic!("{e}");
     }
 }
 
 #[test]
 fn two_thousand_cases_per_file() {
-    let _g = FOLDER.lock().unwrap_or_else(|e| e.into_inner());
     let [(n, ok_ssd), (_, ok_ssv)] = fuzz(2000);
     eprintln!("{n} cases per file: {ok_ssd} SSDs and {ok_ssv} SSVs accepted");
     // Mutations must also keep some inputs valid, or the fuzzer only tests the parser.
@@ -220,7 +212,6 @@ fn two_thousand_cases_per_file() {
 #[test]
 #[ignore = "100 000 cases per file, a few minutes in release"]
 fn hundred_thousand_cases_per_file() {
-    let _g = FOLDER.lock().unwrap_or_else(|e| e.into_inner());
     let t0 = Instant::now();
     let [(n, ok_ssd), (_, ok_ssv)] = fuzz(100_000);
     println!(
@@ -231,7 +222,7 @@ fn hundred_thousand_cases_per_file() {
 
 #[test]
 fn deep_nesting_is_an_error_not_a_stack_overflow() {
-    let _g = FOLDER.lock().unwrap_or_else(|e| e.into_inner());
+    let package = common::stub_package();
     let n = 100_000;
     let deep = |open: &str, close: &str| {
         SSD.replace(
@@ -258,7 +249,7 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
         ("100 000 nested foreign elements", deep("<a>", "</a>")),
     ] {
         let t0 = Instant::now();
-        let r = load(ssd.as_bytes(), SSV.as_bytes());
+        let r = load(package.path(), ssd.as_bytes(), SSV.as_bytes());
         assert!(
             t0.elapsed() < Duration::from_secs(5),
             "{what}: {:?}",
@@ -269,7 +260,7 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
             Ok(_) => assert!(what.contains("foreign"), "{what}: accepted"),
             Err(e) => {
                 for p in &e.problems {
-                    assert!(names_a_place(p), "{what}: {p}");
+                    assert!(names_a_place(package.path(), p), "{what}: {p}");
                 }
                 if what.contains("ssd:System") {
                     assert!(

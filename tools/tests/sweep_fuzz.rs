@@ -12,7 +12,6 @@
 //! `cargo test --release -p prc-fmu --test sweep_fuzz -- --ignored --nocapture`.
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use fmi2_testkit::fuzz;
@@ -71,33 +70,30 @@ fn tokens() -> Vec<&'static str> {
     ])
 }
 
-/// The folder of the sweep file: the base system and its stub FMUs.
-fn dir() -> &'static Path {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let d = tempfile::tempdir().unwrap();
-        for (name, xml) in [("ArmPlant.fmu", ARM), ("PrcController.fmu", PRC)] {
-            let f = d.path().join(name);
-            std::fs::create_dir_all(&f).unwrap();
-            std::fs::write(f.join("modelDescription.xml"), xml).unwrap();
-        }
-        std::fs::write(d.path().join("base.toml"), BASE).unwrap();
-        d
-    })
-    .path()
+/// The folder of the sweep file: the base system and its stub FMUs. One per test,
+/// removed when it ends (a folder in a static would never be).
+fn dir() -> tempfile::TempDir {
+    let d = tempfile::tempdir().unwrap();
+    for (name, xml) in [("ArmPlant.fmu", ARM), ("PrcController.fmu", PRC)] {
+        let f = d.path().join(name);
+        std::fs::create_dir_all(&f).unwrap();
+        std::fs::write(f.join("modelDescription.xml"), xml).unwrap();
+    }
+    std::fs::write(d.path().join("base.toml"), BASE).unwrap();
+    d
 }
 
-fn sweep_path() -> PathBuf {
-    dir().join("sweep.toml")
+fn sweep_path(dir: &Path) -> PathBuf {
+    dir.join("sweep.toml")
 }
 
-fn parse(text: &str) -> Result<spec::Sweep, cosim::system::SystemError> {
-    spec::parse(&sweep_path(), text)
+fn parse(dir: &Path, text: &str) -> Result<spec::Sweep, cosim::system::SystemError> {
+    spec::parse(&sweep_path(dir), text)
 }
 
 /// Whether a rendered problem names where it is.
-fn names_a_place(p: &str) -> bool {
-    let file = sweep_path().display().to_string();
+fn names_a_place(dir: &Path, p: &str) -> bool {
+    let file = sweep_path(dir).display().to_string();
     let Some(rest) = p
         .strip_prefix("  ")
         .and_then(|r| r.strip_prefix(file.as_str()))
@@ -108,9 +104,9 @@ fn names_a_place(p: &str) -> bool {
 }
 
 /// One case; `Ok(true)` if it was accepted.
-fn case(text: &str) -> Result<bool, TestCaseError> {
+fn case(dir: &Path, text: &str) -> Result<bool, TestCaseError> {
     let t0 = Instant::now();
-    let r = parse(text);
+    let r = parse(dir, text);
     let dt = t0.elapsed();
     prop_assert!(dt < Duration::from_secs(1), "{dt:?} for {text:?}");
     match r {
@@ -118,7 +114,7 @@ fn case(text: &str) -> Result<bool, TestCaseError> {
         Err(e) => {
             prop_assert!(!e.problems.is_empty());
             for p in &e.problems {
-                prop_assert!(names_a_place(p), "no place in {p:?}\nfor {text:?}");
+                prop_assert!(names_a_place(dir, p), "no place in {p:?}\nfor {text:?}");
             }
             Ok(false)
         }
@@ -127,15 +123,18 @@ fn case(text: &str) -> Result<bool, TestCaseError> {
 
 /// Run `cases`; (cases, accepted).
 fn fuzz(cases: u32) -> (u32, u32) {
+    let d = dir();
     (
         cases,
-        fuzz::count_accepted(cases, fuzz::texts(SEED, tokens(), 10), |t| case(t)),
+        fuzz::count_accepted(cases, fuzz::texts(SEED, tokens(), 10), |t| {
+            case(d.path(), t)
+        }),
     )
 }
 
 #[test]
 fn the_seed_is_valid() {
-    let s = parse(SEED).unwrap_or_else(|e| panic!("{e}"));
+    let s = parse(dir().path(), SEED).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.axes.len(), 3);
     assert_eq!(s.monte_carlo.map(|m| m.params.len()), Some(3));
 }
@@ -161,6 +160,7 @@ fn hundred_thousand_cases() {
 
 #[test]
 fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    let d = dir();
     for (what, deep) in fuzz::deep_toml(10_000) {
         // Values go to an axis, the key to [set].
         let text = if what.starts_with("a dotted key") {
@@ -169,14 +169,14 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
             format!("system = \"base.toml\"\n[axes]\n\"ArmPlant.gain1\" = {deep}\n")
         };
         let t0 = Instant::now();
-        let e = parse(&text).expect_err(what);
+        let e = parse(d.path(), &text).expect_err(what);
         assert!(
             t0.elapsed() < Duration::from_secs(5),
             "10 000 {what}: {:?}",
             t0.elapsed()
         );
         for p in &e.problems {
-            assert!(names_a_place(p), "10 000 {what}: {p}");
+            assert!(names_a_place(d.path(), p), "10 000 {what}: {p}");
         }
     }
 }

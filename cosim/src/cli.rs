@@ -15,6 +15,7 @@ use crate::master::{self, Keep, RunOptions};
 use crate::model::ModelInfo;
 use crate::signal::Interpolation;
 use crate::system::{self, Overrides, SingleFmu, Source, System};
+use crate::unpacking::Unpacking;
 use crate::{plot, report, ssp};
 
 /// What the PNG shows.
@@ -113,7 +114,15 @@ fn is_fmu(p: &Path) -> bool {
 /// until then), 2 when the system or the options are invalid.
 pub fn run(args: RunArgs, verbose: u8, default: Option<DefaultSystem<'_>>) -> Result<ExitCode> {
     let t0 = Instant::now();
-    let loader = |p: &Path| ModelInfo::from_fmu(p);
+    // Each archive starts unpacking as soon as the system names it, while the rest is
+    // read and checked (crate::unpacking); with --isolate every worker unpacks its own.
+    let unpacking = Arc::new(Unpacking::default());
+    let loader = |p: &Path| {
+        if !args.isolate {
+            unpacking.start(p);
+        }
+        ModelInfo::from_fmu(p)
+    };
     if args.parameter_set.is_some() && !args.file.as_deref().is_some_and(ssp::is_ssp) {
         eprintln!("error: --parameter-set is for an SSP system (.ssp or .ssd)");
         return Ok(ExitCode::from(2));
@@ -231,7 +240,7 @@ pub fn run(args: RunArgs, verbose: u8, default: Option<DefaultSystem<'_>>) -> Re
             }
         }
     };
-    run_system(&sys, &args, &out, single, verbose, t0)
+    run_system(&sys, &args, &out, single, verbose, t0, unpacking)
 }
 
 /// The options of a run of one FMU, refused for a system (exit status 2).
@@ -258,6 +267,7 @@ fn run_system(
     single: bool,
     verbose: u8,
     t0: Instant,
+    unpacked: Arc<Unpacking>,
 ) -> Result<ExitCode> {
     let comps: Vec<&str> = sys.components.iter().map(|c| c.name.as_str()).collect();
     println!(
@@ -297,6 +307,7 @@ fn run_system(
             csv: Some(csv.clone()),
             interrupt: interrupt_flag(),
             keep,
+            unpacked: Some(unpacked),
         },
     )?;
     let rec = &outcome.recording;

@@ -6,9 +6,10 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use fmi2_host::instance::co_simulation::StatusKind;
-use fmi2_host::{CallResult, Fmu, Instance, Logger, OpenOptions, StepStatus, isolated};
+use fmi2_host::{CallResult, Fmu, FmuError, Instance, Logger, OpenOptions, StepStatus, isolated};
 
 use crate::system::System;
+use crate::unpacking::Unpacking;
 
 /// The FMUs opened in this process, one per file (drop them after the instances).
 pub type Opened = Vec<(PathBuf, Fmu)>;
@@ -57,8 +58,8 @@ impl std::fmt::Debug for Unload {
 /// none for isolated components, whose worker opens its own) and instantiate every
 /// component, each with a logger from `logger`.
 ///
-/// The opening (unzip, modelDescription, dlopen) of the distinct files and the start of
-/// the isolated workers run in parallel, on at most as many threads as there are cores;
+/// The opening (unzip — or the folder `unpacked` holds for the file —, modelDescription,
+/// dlopen) of the distinct files and the start of the isolated workers run in parallel, on at most as many threads as there are cores;
 /// the local instances are then made in file order. Errors are those of a run in file
 /// order: the first component that fails is reported (files after it may have been
 /// opened meanwhile; they are closed again).
@@ -66,6 +67,7 @@ pub fn instantiate(
     sys: &System,
     logging_on: bool,
     logger: fn() -> Logger,
+    unpacked: Option<&Unpacking>,
 ) -> Result<(Opened, Vec<Handle>)> {
     // What to open: each distinct local file once (at its first component), each
     // isolated component on its own.
@@ -94,8 +96,13 @@ pub fn instantiate(
                 preload: c.preload.clone(),
                 ..OpenOptions::default()
             };
-            Fmu::open(&c.fmu, &opts)
-                .with_context(|| format!("{}: cannot load {}", c.name, c.fmu.display()))
+            match unpacked.and_then(|u| u.take(&c.fmu)) {
+                Some(dir) => dir
+                    .map_err(FmuError::from)
+                    .and_then(|dir| Fmu::from_dir(dir, &opts)),
+                None => Fmu::open(&c.fmu, &opts),
+            }
+            .with_context(|| format!("{}: cannot load {}", c.name, c.fmu.display()))
         },
         || {
             sys.components

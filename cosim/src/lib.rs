@@ -34,3 +34,4 @@ pub mod ssp;
 pub mod stream;
 pub mod system;
 pub mod text_cache;
+pub mod unpacking;

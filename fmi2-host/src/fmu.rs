@@ -84,28 +84,37 @@ impl Fmu {
     /// Open an `.fmu` archive or an unpacked FMU folder, read its model description and
     /// load its co-simulation binary.
     pub fn open(path: &Path, opts: &OpenOptions) -> Result<Fmu, FmuError> {
+        Fmu::from_dir(FmuDir::open_with(path, &opts.limits)?, opts)
+    }
+
+    /// The FMU in `dir`, unpacked already (e.g. by [`FmuDir::open_with`] on another
+    /// thread while the caller did something else): read its model description and load
+    /// its binary, as [`Fmu::open`] does after unpacking. `opts.limits` is not used (the
+    /// archive was read with the limits `dir` was opened with). Errors name
+    /// [`FmuDir::source`], the archive or folder as given.
+    pub fn from_dir(dir: FmuDir, opts: &OpenOptions) -> Result<Fmu, FmuError> {
+        let path = dir.source().to_path_buf();
         let preloaded = opts
             .preload
             .iter()
             .map(|p| Preloaded::load(p))
             .collect::<Result<Vec<_>, _>>()?;
-        let dir = FmuDir::open_with(path, &opts.limits)?;
         let xml_path = dir.model_description_path();
         let description =
             ModelDescription::from_file(&xml_path).map_err(|source| FmuError::Description {
-                path: path.to_path_buf(),
+                path: path.clone(),
                 source,
             })?;
         let Some(cs) = &description.co_simulation else {
             return Err(FmuError::NotCoSimulation {
-                path: path.to_path_buf(),
+                path: path.clone(),
                 model: description.model_name.clone(),
             });
         };
         let binary = dir.binary_path(&cs.model_identifier);
         if !binary.is_file() {
             return Err(FmuError::NoBinary {
-                path: path.to_path_buf(),
+                path: path.clone(),
                 binary,
             });
         }
@@ -115,7 +124,7 @@ impl Fmu {
             description,
             dir,
             _preloaded: preloaded,
-            path: path.to_path_buf(),
+            path: path.clone(),
         })
     }
 

@@ -329,40 +329,57 @@ fn the_error_table_and_the_plot() {
 }
 
 /// The unpacked FMUs are removed on a thread of their own while the plot is written
-/// (`cosim::component::Unload`), and still before the process ends: a run given its own
-/// TMPDIR leaves it empty.
+/// (`cosim::component::Unload`), and still before the process ends; archives unpacked
+/// ahead while the system is checked (`cosim::unpacking`) are removed also when the
+/// system is then refused, or when the component runs isolated (its worker unpacks its
+/// own): a run given its own TMPDIR leaves it empty.
 #[test]
 fn a_run_leaves_no_unpacked_fmu_behind() {
     let d = tempfile::tempdir().unwrap();
     std::fs::write(d.path().join("drive.csv"), STEP_AT_100_S).unwrap();
-    let toml = format!(
-        "stop = 20.0\nstep = 0.05\nconnections = [\"drive.u1 -> ArmPlant.u1\", \"drive.u2 -> ArmPlant.u2\"]\n\
-         record = [\"ArmPlant.y1\", \"ArmPlant.y2\"]\n\
-         [[components]]\nname = \"ArmPlant\"\nfmu = \"{}\"\n\
-         [[signals]]\nname = \"drive\"\nfile = \"{}\"\n",
-        fmu_dir().join("ArmPlant.fmu").display(),
-        d.path().join("drive.csv").display()
-    );
-    let system = d.path().join("plant.toml");
-    std::fs::write(&system, toml).unwrap();
-    let tmp = tempfile::tempdir().unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_prc-fmu"))
-        .arg("run")
-        .arg(&system)
-        .arg("--out")
-        .arg(d.path().join("out"))
-        .env("TMPDIR", tmp.path())
-        .env_remove("RUST_LOG")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(d.path().join("out.png").is_file(), "the plot was written");
-    let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
-    assert!(left.is_empty(), "left behind: {left:?}");
+    let system = |record: &str, isolate: bool| {
+        format!(
+            "stop = 20.0\nstep = 0.05\nconnections = [\"drive.u1 -> ArmPlant.u1\", \"drive.u2 -> ArmPlant.u2\"]\n\
+             record = [{record}]\n\
+             [[components]]\nname = \"ArmPlant\"\nfmu = \"{}\"\nisolate = {isolate}\n\
+             [[signals]]\nname = \"drive\"\nfile = \"{}\"\n",
+            fmu_dir().join("ArmPlant.fmu").display(),
+            d.path().join("drive.csv").display()
+        )
+    };
+    let good = "\"ArmPlant.y1\", \"ArmPlant.y2\"";
+    for (what, toml, status) in [
+        ("a run", system(good, false), 0),
+        ("an isolated run", system(good, true), 0),
+        ("a refused system", system("\"ArmPlant.nothing\"", false), 2),
+    ] {
+        let file = d.path().join("plant.toml");
+        std::fs::write(&file, toml).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let _ = std::fs::remove_file(d.path().join("out.png"));
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_prc-fmu"))
+            .arg("run")
+            .arg(&file)
+            .arg("--out")
+            .arg(d.path().join("out"))
+            .env("TMPDIR", tmp.path())
+            .env_remove("RUST_LOG")
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(status),
+            "{what}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(
+            d.path().join("out.png").is_file(),
+            status == 0,
+            "{what}: the plot"
+        );
+        let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
+        assert!(left.is_empty(), "{what}: left behind: {left:?}");
+    }
 }
 
 /// What `RunOptions::keep` keeps: the last rows of the run, exactly as a run that keeps

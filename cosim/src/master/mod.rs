@@ -31,6 +31,7 @@ use crate::recording::Recording;
 use crate::signal::{self, Values};
 use crate::stream::{Kind, Streamer};
 use crate::system::{Node, Period, System, Value};
+use crate::unpacking::Unpacking;
 
 mod plan;
 
@@ -58,6 +59,9 @@ pub struct RunOptions {
     pub interrupt: Option<Arc<AtomicBool>>,
     /// Which rows [`Outcome::recording`] holds (the CSV gets every row).
     pub keep: Keep,
+    /// Archives unpacked ahead of the run (see [`crate::unpacking`]): a component's FMU
+    /// found here is opened from its unpacked folder instead of being unpacked again.
+    pub unpacked: Option<Arc<Unpacking>>,
 }
 
 /// Which rows of a run its [`Recording`] holds in memory. The CSV, when one is written,
@@ -152,7 +156,12 @@ fn instance_logger() -> Logger {
 /// [`Outcome::failure`] with what was recorded until then.
 pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     let t0 = Instant::now();
-    let (fmus, handles) = crate::component::instantiate(sys, opts.fmu_logging, instance_logger)?;
+    let (fmus, handles) = crate::component::instantiate(
+        sys,
+        opts.fmu_logging,
+        instance_logger,
+        opts.unpacked.as_deref(),
+    )?;
     let comps: Vec<Comp> = sys
         .components
         .iter()

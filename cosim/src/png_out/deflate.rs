@@ -27,40 +27,54 @@ pub(super) struct Part {
     len: u64,
 }
 
-/// Deflate image rows, each given as the byte slices it is made of left to right (the
-/// pieces of a [`super::Mosaic`] strip, or one slice), as PNG image data with filter type 0
-/// (None) on every row; `last` ends the stream, otherwise the part ends with a sync flush
-/// so that the next part can follow it.
-pub(super) fn deflate_part<'a, R, S>(rows: R, last: bool) -> std::io::Result<Part>
-where
-    R: Iterator<Item = S>,
-    S: IntoIterator<Item = &'a [u8]>,
-{
-    let mut c = Compress::new(flate2::Compression::new(FAST_LEVEL), false);
-    let mut out = Vec::with_capacity(1 << 16);
-    let mut adler = 1;
-    let mut len = 0u64;
-    for row in rows {
-        feed(&mut c, &[0], &mut out, FlushCompress::None)?;
-        adler = zlib_rs::adler32::adler32(adler, &[0]);
-        len += 1;
-        for seg in row {
-            feed(&mut c, seg, &mut out, FlushCompress::None)?;
-            adler = zlib_rs::adler32::adler32(adler, seg);
-            len += seg.len() as u64;
-        }
+/// A compressor at the fast level, kept for several parts: making one allocates and
+/// zeroes some 300 kB (about 0.1 ms with its page faults on this machine, where a figure
+/// has eleven parts), resetting it for the next part only clears its hash table.
+pub(crate) struct Deflater(Compress);
+
+impl Deflater {
+    /// A compressor at [`FAST_LEVEL`], raw deflate (the zlib framing is [`zlib_join`]'s).
+    pub(crate) fn new() -> Deflater {
+        Deflater(Compress::new(flate2::Compression::new(FAST_LEVEL), false))
     }
-    let flush = if last {
-        FlushCompress::Finish
-    } else {
-        FlushCompress::Sync
-    };
-    feed(&mut c, &[], &mut out, flush)?;
-    Ok(Part {
-        deflated: out,
-        adler,
-        len,
-    })
+
+    /// Deflate image rows, each given as the byte slices it is made of left to right
+    /// (the pieces of a strip, or one slice), as PNG image data with filter type 0
+    /// (None) on every row; `last` ends the stream, otherwise the part ends with a sync
+    /// flush so that the next part can follow it. The compressor starts afresh (reset), so
+    /// a part's bytes do not depend on what it deflated before.
+    pub(super) fn part<'a, R, S>(&mut self, rows: R, last: bool) -> std::io::Result<Part>
+    where
+        R: Iterator<Item = S>,
+        S: IntoIterator<Item = &'a [u8]>,
+    {
+        let c = &mut self.0;
+        c.reset();
+        let mut out = Vec::with_capacity(1 << 16);
+        let mut adler = 1;
+        let mut len = 0u64;
+        for row in rows {
+            feed(c, &[0], &mut out, FlushCompress::None)?;
+            adler = zlib_rs::adler32::adler32(adler, &[0]);
+            len += 1;
+            for seg in row {
+                feed(c, seg, &mut out, FlushCompress::None)?;
+                adler = zlib_rs::adler32::adler32(adler, seg);
+                len += seg.len() as u64;
+            }
+        }
+        let flush = if last {
+            FlushCompress::Finish
+        } else {
+            FlushCompress::Sync
+        };
+        feed(c, &[], &mut out, flush)?;
+        Ok(Part {
+            deflated: out,
+            adler,
+            len,
+        })
+    }
 }
 
 /// Compress all of `input` into `out` (growing it as needed); with a flush, until the

@@ -87,7 +87,7 @@ fn write_png(
 
 #[cfg(test)]
 mod tests {
-    use super::deflate::{Part, deflate_part, zlib_join};
+    use super::deflate::{Deflater, Part, zlib_join};
     use super::*;
     use std::io::Read;
 
@@ -139,7 +139,8 @@ mod tests {
 
     /// The image data deflated in 1 to 7 parts (one row a part, and parts of unequal
     /// length) is one valid zlib stream: zlib's own decoder (which checks the Adler-32
-    /// trailer) inflates it to the filter-0 rows built here byte by byte.
+    /// trailer) inflates it to the filter-0 rows built here byte by byte. One compressor
+    /// reused for every part gives the bytes of a fresh compressor per part.
     #[test]
     fn parts_join_into_one_zlib_stream() {
         let (width, height) = (97u32, 7u32);
@@ -154,15 +155,29 @@ mod tests {
             let rows: Vec<&[u8]> = buf.chunks(row_bytes).collect();
             let per = rows.len().div_ceil(parts);
             let chunks: Vec<&[&[u8]]> = rows.chunks(per).collect();
-            let deflated: Vec<Part> = chunks
-                .iter()
-                .enumerate()
-                .map(|(i, c)| {
-                    deflate_part(c.iter().map(|r| std::iter::once(*r)), i + 1 == chunks.len())
-                        .unwrap()
-                })
-                .collect();
-            let z = zlib_join(&deflated);
+            let mut reused = Deflater::new();
+            let deflate = |d: &mut Deflater| -> Vec<Part> {
+                chunks
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| {
+                        let rows = c.iter().map(|r| std::iter::once(*r));
+                        d.part(rows, i + 1 == chunks.len()).unwrap()
+                    })
+                    .collect()
+            };
+            let z = zlib_join(&deflate(&mut reused));
+            let fresh: Vec<u8> = zlib_join(
+                &chunks
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(i, c)| {
+                        let rows = c.iter().map(|r| std::iter::once(*r));
+                        Deflater::new().part(rows, i + 1 == chunks.len())
+                    })
+                    .collect::<Vec<Part>>(),
+            );
+            assert_eq!(z, fresh, "{parts} parts: a reused compressor");
             let mut got = Vec::new();
             flate2::read::ZlibDecoder::new(&z[..])
                 .read_to_end(&mut got)

@@ -25,7 +25,7 @@ use std::sync::{Condvar, Mutex, OnceLock};
 
 use anyhow::{Context, Result, anyhow};
 
-use super::deflate::{Part, deflate_part, zlib_join};
+use super::deflate::{Deflater, Part, zlib_join};
 use super::{Compression, save_png, save_png_idat, threads};
 
 /// Rows per deflate part: a strip of 300 rows is deflated in three parts (each part's
@@ -143,6 +143,8 @@ where
     fn work(&self) -> Vec<(usize, std::io::Result<Part>)> {
         let row = self.width as usize * 3;
         let mut parts = Vec::new();
+        // One compressor per thread, made when it takes its first part.
+        let mut deflater: Option<Deflater> = None;
         loop {
             let i = self.next.fetch_add(1, Ordering::Relaxed);
             if self.failed.load(Ordering::SeqCst) {
@@ -157,7 +159,8 @@ where
                     };
                     let bytes = &buf[rows.start as usize * row..rows.end as usize * row];
                     let rows = bytes.chunks(row.max(1)).map(std::iter::once);
-                    parts.push((i, deflate_part(rows, *last)));
+                    let d = deflater.get_or_insert_with(Deflater::new);
+                    parts.push((i, d.part(rows, *last)));
                 }
             }
         }
@@ -243,7 +246,8 @@ where
     match compression {
         Compression::Fast => {
             if heights.is_empty() {
-                parts.push((0, deflate_part(std::iter::empty::<[&[u8]; 0]>(), true)));
+                let none = std::iter::empty::<[&[u8]; 0]>();
+                parts.push((0, Deflater::new().part(none, true)));
             }
             parts.sort_by_key(|(i, _)| *i);
             let parts = parts

@@ -5,13 +5,13 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 
-use crate::master::{self, Keep, RunOptions};
+use crate::master::{self, Keep, Meanwhile, RunOptions};
 use crate::model::ModelInfo;
 use crate::signal::Interpolation;
 use crate::system::{self, Overrides, SingleFmu, Source, System};
@@ -299,6 +299,16 @@ fn run_system(
         (_, Some(_)) => Keep::LastPeriod,
         (None, None) => Keep::Last(1),
     };
+    // The plot's canvases are made while the FMUs initialize (master::Meanwhile).
+    let canvases: Arc<Mutex<Option<plot::Canvases>>> = Arc::default();
+    let meanwhile = plot_all.is_some().then(|| {
+        let (width, heights) = plot::canvas_sizes(sys);
+        let slot = Arc::clone(&canvases);
+        Meanwhile(Arc::new(move || {
+            let made = plot::Canvases::new(width, &heights);
+            *slot.lock().unwrap_or_else(|p| p.into_inner()) = Some(made);
+        }))
+    });
     let outcome = master::run(
         sys,
         &RunOptions {
@@ -308,6 +318,7 @@ fn run_system(
             interrupt: interrupt_flag(),
             keep,
             unpacked: Some(unpacked),
+            meanwhile,
         },
     )?;
     let rec = &outcome.recording;
@@ -336,7 +347,8 @@ fn run_system(
         && rec.time.len() >= 2
     {
         let png = out.with_extension("png");
-        plot::write_png(sys, rec, period, all, &png)?;
+        let canvases = canvases.lock().unwrap_or_else(|p| p.into_inner()).take();
+        plot::write_png(sys, rec, period, all, &png, canvases)?;
         println!("wrote {}", png.display());
     }
     let png_time = t_png.elapsed();

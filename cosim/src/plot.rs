@@ -16,8 +16,8 @@ use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 
 use crate::chart::{Panel, Series, Style, draw_panel};
-use crate::png_out::save_strips_png;
-pub use crate::png_out::{Compression, save_png};
+use crate::png_out::save_strips_png_on;
+pub use crate::png_out::{Canvases, Compression, save_png};
 use crate::recording::Recording;
 use crate::report::last_period;
 use crate::system::{Node, System};
@@ -165,7 +165,7 @@ pub fn run_figure(
             let panels = sys
                 .record
                 .iter()
-                .take(12)
+                .take(MAX_PANELS)
                 .map(|&n| {
                     panel(
                         sys.node_name(n),
@@ -189,15 +189,46 @@ pub fn run_figure(
     })
 }
 
-/// Draw the plot of `rec` into `path`. `period` is the report period (seconds).
+/// Draw the plot of `rec` into `path`. `period` is the report period (seconds);
+/// `canvases`, made ahead for [`canvas_sizes`], spare the drawing their setup.
 pub fn write_png(
     sys: &System,
     rec: &Recording,
     period: Option<f64>,
     plot_all: bool,
     path: &Path,
+    canvases: Option<Canvases>,
 ) -> Result<()> {
-    run_figure(sys, rec, period, plot_all)?.write(path, Compression::Fast)
+    run_figure(sys, rec, period, plot_all)?.write_on(path, Compression::Fast, canvases)
+}
+
+/// The image width and the strips' heights of the run plot of `sys` ([`run_figure`]'s
+/// panels depend only on the system's `[report]` and recorded variables), to make its
+/// [`Canvases`] ahead of the drawing: the CLI makes them while the FMUs initialize.
+pub fn canvas_sizes(sys: &System) -> (u32, Vec<u32>) {
+    let (ncols, nrows, bottom) = match sys.report.as_ref().filter(|r| !r.tracking.is_empty()) {
+        Some(r) => {
+            let paired = r.controls.len() == r.tracking.len();
+            let bottom = !paired && !r.controls.is_empty();
+            (r.tracking.len(), 2 + usize::from(paired), bottom)
+        }
+        None => (1, sys.record.len().min(MAX_PANELS), false),
+    };
+    strip_sizes(ncols, nrows, bottom)
+}
+
+/// Most panels of a run without a `[report]` (its first recorded variables).
+const MAX_PANELS: usize = 12;
+
+/// The image width and the strips' heights (title, panel rows, bottom panel) of a figure
+/// of `ncols` columns of at most `nrows` panels.
+fn strip_sizes(ncols: usize, nrows: usize, bottom: bool) -> (u32, Vec<u32>) {
+    let mut heights = vec![TITLE_H];
+    heights.extend(std::iter::repeat_n(PANEL_H, nrows.max(1)));
+    if bottom {
+        heights.push(PANEL_H);
+    }
+    (PANEL_W * ncols.max(1) as u32, heights)
 }
 
 impl RunFigure {
@@ -210,15 +241,20 @@ impl RunFigure {
     /// ([`crate::text_cache`]). A panel draws only inside its own cell's rows, so the
     /// pixels are those of drawing the whole figure on one canvas with plotters' own text.
     pub fn write(&self, path: &Path, compression: Compression) -> Result<()> {
+        self.write_on(path, compression, None)
+    }
+
+    /// [`RunFigure::write`] on canvases made ahead (used where they fit the figure).
+    pub fn write_on(
+        &self,
+        path: &Path,
+        compression: Compression,
+        canvases: Option<Canvases>,
+    ) -> Result<()> {
         register_font();
         let ncols = self.columns.len().max(1);
         let nrows = self.columns.iter().map(Vec::len).max().unwrap_or(1).max(1);
-        let width = PANEL_W * ncols as u32;
-        let mut heights = vec![TITLE_H];
-        heights.extend(std::iter::repeat_n(PANEL_H, nrows));
-        if self.bottom.is_some() {
-            heights.push(PANEL_H);
-        }
+        let (width, heights) = strip_sizes(ncols, nrows, self.bottom.is_some());
         // Each glyph is rasterized once for the whole figure.
         let text = TextCache::new();
         let draw = |s: usize, buf: &mut [u8], w: u32, h: u32| -> Result<()> {
@@ -239,7 +275,15 @@ impl RunFigure {
             }
             root.present().map_err(|e| anyhow!("plot: {e}"))
         };
-        save_strips_png(path, width, &heights, compression, draw)
+        save_strips_png_on(path, width, &heights, compression, canvases, draw)
+    }
+
+    /// Whether `canvases` fit this figure's strips.
+    pub fn fits(&self, canvases: &Canvases) -> bool {
+        let ncols = self.columns.len();
+        let nrows = self.columns.iter().map(Vec::len).max().unwrap_or(1);
+        let (width, heights) = strip_sizes(ncols, nrows, self.bottom.is_some());
+        canvases.fits(width, &heights)
     }
 }
 
@@ -344,9 +388,23 @@ mod tests {
                 f.columns[1].pop();
             }
             let (width, height, want) = one_canvas(&f);
-            for compression in [Compression::Fast, Compression::Small] {
+            // Also on canvases made ahead (which fit), and on some which do not fit (not
+            // used: the strips get their own).
+            let (w, mut h) = strip_sizes(ncols, nrows, bottom);
+            let fitting = Canvases::new(w, &h);
+            assert!(f.fits(&fitting));
+            h.push(1);
+            let other = Canvases::new(w, &h);
+            assert!(!f.fits(&other));
+            let runs = [
+                (Compression::Fast, None),
+                (Compression::Small, None),
+                (Compression::Fast, Some(fitting)),
+                (Compression::Fast, Some(other)),
+            ];
+            for (compression, canvases) in runs {
                 let path = dir.path().join("f.png");
-                f.write(&path, compression).unwrap();
+                f.write_on(&path, compression, canvases).unwrap();
                 let decoder = png::Decoder::new(std::fs::File::open(&path).unwrap());
                 let mut reader = decoder.read_info().unwrap();
                 let mut got = vec![0; reader.output_buffer_size()];

@@ -257,11 +257,19 @@ fn the_error_table_and_the_plot() {
         "{text}"
     );
     // The default plot (last period) decodes to the documented layout: 700 px per
-    // column, 300 px per panel row under the title.
+    // column, 300 px per panel row under the title; the canvases the CLI makes ahead for
+    // the system fit it (else they would be made again), and give the same file.
     let png = d.path().join("plot.png");
-    cosim::plot::write_png(&sys, rec, Some(20.0), false, &png).unwrap();
+    cosim::plot::write_png(&sys, rec, Some(20.0), false, &png, None).unwrap();
     let img = read_png(&png).unwrap();
     assert_eq!((img.width, img.height), (1400, 950));
+    let (width, heights) = cosim::plot::canvas_sizes(&sys);
+    let canvases = cosim::plot::Canvases::new(width, &heights);
+    let fig = cosim::plot::run_figure(&sys, rec, Some(20.0), false).unwrap();
+    assert!(fig.fits(&canvases), "{canvases:?}");
+    let on_canvases = d.path().join("plot-on-canvases.png");
+    cosim::plot::write_png(&sys, rec, Some(20.0), false, &on_canvases, Some(canvases)).unwrap();
+    assert!(std::fs::read(&on_canvases).unwrap() == std::fs::read(&png).unwrap());
     // The whole run without legends: every curve's pixels where the data put them.
     let mut fig = cosim::plot::run_figure(&sys, rec, Some(20.0), true).unwrap();
     for p in fig.columns.iter_mut().flatten() {

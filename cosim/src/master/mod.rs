@@ -62,6 +62,20 @@ pub struct RunOptions {
     /// Archives unpacked ahead of the run (see [`crate::unpacking`]): a component's FMU
     /// found here is opened from its unpacked folder instead of being unpacked again.
     pub unpacked: Option<Arc<Unpacking>>,
+    /// Work of the caller's done on a thread of its own from the start of the FMUs'
+    /// initialization, joined before [`run`] returns: a controller's design keeps one
+    /// core busy then and leaves the others idle (the CLI makes the plot's canvases).
+    pub meanwhile: Option<Meanwhile>,
+}
+
+/// Work for [`RunOptions::meanwhile`].
+#[derive(Clone)]
+pub struct Meanwhile(pub Arc<dyn Fn() + Send + Sync>);
+
+impl std::fmt::Debug for Meanwhile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Meanwhile(..)")
+    }
 }
 
 /// Which rows of a run its [`Recording`] holds in memory. The CSV, when one is written,
@@ -191,6 +205,13 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
         None => None,
     };
     let mut m = Machine::new(sys, comps, streamer);
+    let meanwhile = opts.meanwhile.clone().and_then(|Meanwhile(work)| {
+        // Without a thread the work is not done; the caller's result says so.
+        std::thread::Builder::new()
+            .name("meanwhile".into())
+            .spawn(move || work())
+            .ok()
+    });
     let t1 = Instant::now();
     let init = m.initialize();
     let init_time = t1.elapsed();
@@ -237,6 +258,10 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     // Instances are freed before their FMUs unload and remove the unpacked files.
     drop(m.comps);
     let unload = crate::component::Unload::start(fmus);
+    if let Some(h) = meanwhile {
+        // A panic in the caller's work is the caller's to see (its result is missing).
+        let _ = h.join();
+    }
     if let Some(Err(e)) = streamed {
         failure.get_or_insert(e);
     }

@@ -32,6 +32,12 @@ pub(super) struct Part {
 /// has eleven parts), resetting it for the next part only clears its hash table.
 pub(crate) struct Deflater(Compress);
 
+impl Default for Deflater {
+    fn default() -> Deflater {
+        Deflater::new()
+    }
+}
+
 impl Deflater {
     /// A compressor at [`FAST_LEVEL`], raw deflate (the zlib framing is [`zlib_join`]'s).
     pub(crate) fn new() -> Deflater {

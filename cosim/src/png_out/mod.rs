@@ -8,7 +8,7 @@
 mod deflate;
 mod strips;
 
-pub use strips::save_strips_png;
+pub use strips::{Canvases, save_strips_png, save_strips_png_on};
 
 use std::path::Path;
 

@@ -70,6 +70,50 @@ fn tasks(heights: &[u32], draw: bool, deflate: bool) -> Vec<Task> {
     tasks
 }
 
+/// White canvases for the strips of an image and a compressor per pool thread, made
+/// ahead of the drawing ([`Canvases::new`], e.g. on another thread while the FMUs
+/// initialize) so that [`save_strips_png_on`] finds them ready: on this machine the
+/// page faults and the white fill of the run plot's 4 MB take 1.2–1.7 ms of a core, and
+/// a compressor's setup about 0.1 ms.
+pub struct Canvases {
+    width: u32,
+    heights: Vec<u32>,
+    strips: Vec<Vec<u8>>,
+    deflaters: Vec<Deflater>,
+}
+
+impl Canvases {
+    /// White RGB canvases of `width` × each of `heights` pixels, and one compressor per
+    /// thread the pool will use.
+    pub fn new(width: u32, heights: &[u32]) -> Canvases {
+        Canvases {
+            width,
+            heights: heights.to_vec(),
+            strips: heights.iter().map(|&h| white(width, h)).collect(),
+            deflaters: (0..threads()).map(|_| Deflater::new()).collect(),
+        }
+    }
+
+    /// Whether these are canvases for strips of `width` × `heights`.
+    pub fn fits(&self, width: u32, heights: &[u32]) -> bool {
+        self.width == width && self.heights == heights
+    }
+}
+
+impl std::fmt::Debug for Canvases {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Canvases({} × {:?})", self.width, self.heights)
+    }
+}
+
+/// A white RGB canvas. Zeroed memory comes from the kernel untouched; the page faults and
+/// the fill run on the calling thread.
+fn white(width: u32, height: u32) -> Vec<u8> {
+    let mut buf = vec![0u8; width as usize * height as usize * 3];
+    buf.fill(255);
+    buf
+}
+
 /// What the pool's threads share.
 struct Pool<'a, F> {
     width: u32,
@@ -79,6 +123,10 @@ struct Pool<'a, F> {
     draw: &'a F,
     /// The strips (RGB rows of the image's width): drawn here, or given.
     strips: Vec<OnceLock<Cow<'a, [u8]>>>,
+    /// White canvases made ahead, by strip (taken when drawn); empty when none were.
+    canvases: Vec<Mutex<Option<Vec<u8>>>>,
+    /// Compressors made ahead, taken one per thread.
+    deflaters: Mutex<Vec<Deflater>>,
     /// Signalled whenever a strip is drawn or a drawing failed.
     lock: Mutex<()>,
     done: Condvar,
@@ -108,10 +156,8 @@ where
     fn draw_strip(&self, s: usize) {
         let (w, h) = (self.width, self.heights[s]);
         let run = || -> Result<Vec<u8>> {
-            // Zeroed memory comes from the kernel untouched; the page faults and the
-            // white fill run on this thread.
-            let mut buf = vec![0u8; w as usize * h as usize * 3];
-            buf.fill(255);
+            let ready = self.canvases.get(s).and_then(|c| lock(c).take());
+            let mut buf = ready.unwrap_or_else(|| white(w, h));
             (self.draw)(s, &mut buf, w, h)?;
             Ok(buf)
         };
@@ -143,7 +189,7 @@ where
     fn work(&self) -> Vec<(usize, std::io::Result<Part>)> {
         let row = self.width as usize * 3;
         let mut parts = Vec::new();
-        // One compressor per thread, made when it takes its first part.
+        // One compressor per thread: one made ahead, else made at its first part.
         let mut deflater: Option<Deflater> = None;
         loop {
             let i = self.next.fetch_add(1, Ordering::Relaxed);
@@ -159,7 +205,8 @@ where
                     };
                     let bytes = &buf[rows.start as usize * row..rows.end as usize * row];
                     let rows = bytes.chunks(row.max(1)).map(std::iter::once);
-                    let d = deflater.get_or_insert_with(Deflater::new);
+                    let d = deflater
+                        .get_or_insert_with(|| lock(&self.deflaters).pop().unwrap_or_default());
                     parts.push((i, d.part(rows, *last)));
                 }
             }
@@ -181,7 +228,24 @@ pub fn save_strips_png<F>(
 where
     F: Fn(usize, &mut [u8], u32, u32) -> Result<()> + Sync,
 {
-    run(path, width, heights, compression, &draw, None)
+    run(path, width, heights, compression, &draw, None, None)
+}
+
+/// [`save_strips_png`] on canvases made ahead ([`Canvases::new`]); canvases that do not
+/// fit `width` × `heights` are not used (the strips get canvases of their own, as without).
+pub fn save_strips_png_on<F>(
+    path: &Path,
+    width: u32,
+    heights: &[u32],
+    compression: Compression,
+    canvases: Option<Canvases>,
+    draw: F,
+) -> Result<()>
+where
+    F: Fn(usize, &mut [u8], u32, u32) -> Result<()> + Sync,
+{
+    let canvases = canvases.filter(|c| c.fits(width, heights));
+    run(path, width, heights, compression, &draw, None, canvases)
 }
 
 /// The RGB image `buf` (`height` rows of `width` pixels) written with
@@ -196,10 +260,12 @@ pub(super) fn save_fast_png(path: &Path, buf: &[u8], width: u32, height: u32) ->
         Compression::Fast,
         &nothing,
         Some(buf),
+        None,
     )
 }
 
-/// The pool over strips of `heights`: drawn with `draw`, or the one strip `given`.
+/// The pool over strips of `heights`: drawn with `draw` (on `canvases` where given), or
+/// the one strip `given`.
 fn run<F>(
     path: &Path,
     width: u32,
@@ -207,10 +273,18 @@ fn run<F>(
     compression: Compression,
     draw: &F,
     given: Option<&[u8]>,
+    canvases: Option<Canvases>,
 ) -> Result<()>
 where
     F: Fn(usize, &mut [u8], u32, u32) -> Result<()> + Sync,
 {
+    let (canvases, deflaters) = match canvases {
+        Some(c) => (
+            c.strips.into_iter().map(|b| Mutex::new(Some(b))).collect(),
+            c.deflaters,
+        ),
+        None => (Vec::new(), Vec::new()),
+    };
     let strips: Vec<OnceLock<Cow<'_, [u8]>>> = heights.iter().map(|_| OnceLock::new()).collect();
     if let (Some(buf), Some(first)) = (given, strips.first()) {
         let _ = first.set(Cow::Borrowed(buf));
@@ -222,6 +296,8 @@ where
         next: AtomicUsize::new(0),
         draw,
         strips,
+        canvases,
+        deflaters: Mutex::new(deflaters),
         lock: Mutex::new(()),
         done: Condvar::new(),
         failed: AtomicBool::new(false),
@@ -267,6 +343,10 @@ where
             save_png(path, &image, width, height, Compression::Small)
         }
     }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 #[cfg(test)]

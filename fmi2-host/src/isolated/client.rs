@@ -101,6 +101,7 @@ impl Instance {
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .env("FMI2_WORKER_PARENT", std::process::id().to_string())
+            .env(super::FOLDER_ENV, temp.path())
             // Its own process group: a terminal's Ctrl-C goes to the master only.
             .process_group(0)
             .spawn()

@@ -7,13 +7,15 @@
 //! (one request, then the FMU's log messages as they happen, then the result). The FMU's
 //! own writes to stdout go to stderr, so they cannot corrupt the protocol. The worker
 //! exits when its stdin closes (the master dropped the instance or died) and, on Linux,
-//! is killed when the master's thread that started it dies (`PR_SET_PDEATHSIG`). It runs
-//! in its own process group, so a Ctrl-C in the terminal reaches only the master, which
-//! then terminates every instance cleanly.
+//! kills itself when the master exits, also in the middle of the FMU's code (a thread
+//! waits on a pidfd of the master; without pidfds, `PR_SET_PDEATHSIG` kills it when the
+//! master's thread that started it dies). It runs in its own process group, so a Ctrl-C
+//! in the terminal reaches only the master, which then terminates every instance cleanly.
 //!
 //! [`Instance`] has the methods of [`crate::Instance`] a master calls, with the same
-//! results; the archive is unpacked into a folder the master owns and removes, also
-//! after a crash.
+//! results. The archive is unpacked into a folder the master makes (`fmi2-worker-*`) and
+//! removes after the worker is gone, also after a crash; the worker removes it too when
+//! it ends or sees the master exit, so a master that is killed leaves nothing behind.
 
 use std::path::{Path, PathBuf};
 
@@ -29,6 +31,11 @@ pub const WORKER_ENV: &str = "FMI2_WORKER";
 
 /// The worker binary's file name.
 pub const WORKER_NAME: &str = "fmi2-worker";
+
+/// The environment variable in which the master gives its worker the folder it made for
+/// the archive, so that the worker can remove it when the master is killed (given at
+/// spawn, before any request, so a master killed at once is covered too).
+const FOLDER_ENV: &str = "FMI2_WORKER_FOLDER";
 
 /// How a worker process ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -3,11 +3,13 @@
 use std::fs::File;
 use std::io::BufReader;
 use std::os::fd::FromRawFd;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use fmi2_types::ffi::fmi2Status;
 
+use super::FOLDER_ENV;
 use super::wire::{self, Fields, Frame, Malformed};
 use crate::archive::ArchiveLimits;
 use crate::fmu::{Fmu, OpenOptions};
@@ -33,21 +35,89 @@ fn protocol_output() -> std::io::Result<File> {
     Ok(unsafe { File::from_raw_fd(fd) })
 }
 
-/// Die with the master: SIGKILL when the thread that started us exits; if the master is
-/// already gone (it passes its pid in `FMI2_WORKER_PARENT`), exit now.
-fn die_with_parent() {
+/// Remove the folder the master made for this worker (`$FMI2_WORKER_FOLDER`, where the
+/// archive is unpacked): a master that was killed cannot. The main thread may still be
+/// unpacking into it, so a removal that fails is tried again; once the folder is gone
+/// nothing can be created in it (the extraction makes only folders below it).
+fn remove_folder(folder: Option<&Path>) {
+    let Some(folder) = folder else { return };
+    for _ in 0..100 {
+        match std::fs::remove_dir_all(folder) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            _ => return,
+        }
+    }
+}
+
+/// Die with the master, and take the unpacked archive along: a thread of its own waits
+/// on a pidfd for the master to exit (Linux 5.3), then removes the folder and kills this
+/// process — also while the main thread is stuck in the FMU's code. Without pidfds the
+/// death of the master's thread that started us sends SIGKILL (`PR_SET_PDEATHSIG`) and
+/// the folder stays. If the master is already gone (it passes its pid in
+/// `FMI2_WORKER_PARENT`), remove the folder and exit now.
+fn die_with_parent(folder: Option<&Path>) {
+    let master = std::env::var("FMI2_WORKER_PARENT")
+        .ok()
+        .and_then(|p| p.parse::<u32>().ok());
     #[cfg(target_os = "linux")]
-    {
+    if !master.is_some_and(|pid| watch_master(pid, folder)) {
         // SAFETY: prctl with PR_SET_PDEATHSIG and a signal number has no memory effects.
         unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) };
     }
-    if let Some(p) = std::env::var("FMI2_WORKER_PARENT")
-        .ok()
-        .and_then(|p| p.parse::<u32>().ok())
+    // After the watch began: a master that dies later is seen by the watcher.
+    if let Some(p) = master
         && std::os::unix::process::parent_id() != p
     {
+        remove_folder(folder);
         std::process::exit(70);
     }
+}
+
+/// Start the thread that waits for process `master` to exit; false if there is no pidfd
+/// (or no thread) for it.
+#[cfg(target_os = "linux")]
+fn watch_master(master: u32, folder: Option<&Path>) -> bool {
+    use std::os::fd::{AsRawFd, OwnedFd};
+    let Ok(pid) = libc::pid_t::try_from(master) else {
+        return false;
+    };
+    // SAFETY: pidfd_open(pid, 0) takes no pointers; it returns a new close-on-exec
+    // descriptor (so the FMU's child processes do not inherit it) or -1.
+    let fd = unsafe { libc::syscall(libc::SYS_pidfd_open, pid, 0) };
+    let Ok(fd) = i32::try_from(fd) else {
+        return false;
+    };
+    if fd < 0 {
+        return false;
+    }
+    // SAFETY: `fd` is a fresh descriptor owned by nobody else.
+    let fd = unsafe { OwnedFd::from_raw_fd(fd) };
+    let folder = folder.map(Path::to_path_buf);
+    std::thread::Builder::new()
+        .name("fmi2-worker-watch".into())
+        .spawn(move || {
+            let mut p = libc::pollfd {
+                fd: fd.as_raw_fd(),
+                events: libc::POLLIN,
+                revents: 0,
+            };
+            // A pidfd is readable once its process has exited.
+            loop {
+                // SAFETY: one pollfd on this stack, for a descriptor this thread owns.
+                if unsafe { libc::poll(&mut p, 1, -1) } > 0 {
+                    break;
+                }
+                if std::io::Error::last_os_error().kind() != std::io::ErrorKind::Interrupted {
+                    return; // cannot happen for a valid pollfd; then only stdin's EOF ends us
+                }
+            }
+            remove_folder(folder.as_deref());
+            // SAFETY: kill(2) of this process; no memory is involved.
+            unsafe { libc::kill(libc::getpid(), libc::SIGKILL) };
+        })
+        .is_ok()
 }
 
 fn send(out: &Out, f: &mut Frame) -> std::io::Result<()> {
@@ -57,8 +127,19 @@ fn send(out: &Out, f: &mut Frame) -> std::io::Result<()> {
 
 /// The worker's main: serve one instance on stdin/stdout. Returns the exit status (0 when
 /// stdin closed, 1 when the first request failed or the master broke the protocol).
+///
+/// The folder the master made for the archive is removed by the worker before it
+/// returns (stdin also closes when the master dies, and then nobody else would) and when
+/// it sees the master exit, and by the master after the worker is gone (a crash).
 pub fn serve() -> i32 {
-    die_with_parent();
+    let folder = std::env::var_os(FOLDER_ENV).map(PathBuf::from);
+    die_with_parent(folder.as_deref());
+    let code = serve_requests();
+    remove_folder(folder.as_deref());
+    code
+}
+
+fn serve_requests() -> i32 {
     let out: Out = match protocol_output() {
         Ok(f) => Arc::new(Mutex::new(f)),
         Err(e) => {

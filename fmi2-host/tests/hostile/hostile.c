@@ -1,9 +1,10 @@
 /* A hostile FMI 2.0 co-simulation "FMU" for the host layer's tests: what it does depends
  * on the instance name. It returns statuses FMI 2.0 does not define, NULL strings and
- * states, absurd sizes, and calls the logger with NULL and undefined arguments. */
+ * states, absurd sizes, calls the logger with NULL and undefined arguments, and hangs. */
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 typedef void *fmi2Component;
 typedef unsigned int fmi2ValueReference;
@@ -126,6 +127,7 @@ int fmi2DoStep(fmi2Component c, double t, double h, int no_prior) {
     if (is(i, "fatal")) return 4;
     if (is(i, "discard")) return 2;
     if (is(i, "pending")) return 5;
+    if (is(i, "hang")) for (;;) sleep(1); /* an endless step: only a signal ends it */
     i->x += h;
     return 0;
 }

@@ -7,6 +7,10 @@
 //! `ArmPlant.y1, F.y, F.steps`: row k has t = k·0.05, `F.steps` = k and `F.y` = the
 //! previous row's `ArmPlant.y1` (a unit delay), so every row can be checked on its own
 //! and against the one before.
+//!
+//! Every run gets a temporary folder of its own (`TMPDIR`, inside the test's folder), so
+//! that a master killed on purpose leaves nothing in the system's, and the tests check
+//! what each outcome leaves there.
 
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
@@ -51,7 +55,14 @@ fn loop_system(dir: &Path, stop: f64, isolate: bool, f_params: &str) -> PathBuf 
     p
 }
 
-fn command(system: &Path, out: &Path, extra: &[&str]) -> Command {
+/// The temporary folder of the runs of a test in the folder `dir`.
+fn tmp(dir: &Path) -> PathBuf {
+    dir.join("tmp")
+}
+
+/// `prc-fmu run` with `TMPDIR` = `tmp(dir)`.
+fn command(dir: &Path, system: &Path, out: &Path, extra: &[&str]) -> Command {
+    std::fs::create_dir_all(tmp(dir)).unwrap();
     let mut c = Command::new(env!("CARGO_BIN_EXE_prc-fmu"));
     c.arg("run")
         .arg(system)
@@ -59,12 +70,28 @@ fn command(system: &Path, out: &Path, extra: &[&str]) -> Command {
         .arg(out)
         .args(extra)
         .env("FMI2_WORKER", worker())
+        .env("TMPDIR", tmp(dir))
         .env_remove("RUST_LOG");
     c
 }
 
-fn run(system: &Path, out: &Path, extra: &[&str]) -> Output {
-    command(system, out, extra).output().unwrap()
+fn run(dir: &Path, system: &Path, out: &Path, extra: &[&str]) -> Output {
+    command(dir, system, out, extra).output().unwrap()
+}
+
+/// What the runs left in `tmp(dir)`: the names without their random suffix, sorted
+/// (`fmu` for an unpacked archive, `fmi2-worker` for a worker's folder).
+fn left_behind(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(tmp(dir))
+        .unwrap()
+        .map(|e| {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            name.rsplit_once('-')
+                .map_or(name.clone(), |(p, _)| p.to_string())
+        })
+        .collect();
+    names.sort();
+    names
 }
 
 /// Check the CSV rows (all complete lines; a cut last line is allowed with `cut_ok`) and
@@ -113,7 +140,7 @@ fn an_isolated_crash_is_an_error_naming_the_signal_and_the_time() {
         let params = format!("crash_at_step = 26, crash_kind = {kind}");
         let sys = loop_system(d.path(), 5.0, true, &params);
         let out = d.path().join("r");
-        let o = run(&sys, &out, &["-v", "--fmu-logging"]);
+        let o = run(d.path(), &sys, &out, &["-v", "--fmu-logging"]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(1), "{err}");
         assert!(
@@ -132,6 +159,8 @@ fn an_isolated_crash_is_an_error_naming_the_signal_and_the_time() {
         );
         assert!(err.contains("[ArmPlant] info: fmi2FreeInstance"), "{err}");
         assert!(!err.contains("[F] info: terminated"), "{err}");
+        // The crashed worker's folder is removed by the master.
+        assert_eq!(left_behind(d.path()), [] as [&str; 0]);
     }
 }
 
@@ -140,13 +169,14 @@ fn isolated_results_equal_the_in_process_ones_bit_for_bit() {
     let _g = serial();
     let d = tempfile::tempdir().unwrap();
     let sys = loop_system(d.path(), 20.0, false, "");
-    let a = run(&sys, &d.path().join("local"), &[]);
+    let a = run(d.path(), &sys, &d.path().join("local"), &[]);
     assert!(a.status.success(), "{}", stderr(&a));
-    let b = run(&sys, &d.path().join("isolated"), &["--isolate"]);
+    let b = run(d.path(), &sys, &d.path().join("isolated"), &["--isolate"]);
     assert!(b.status.success(), "{}", stderr(&b));
     let ca = std::fs::read(d.path().join("local.csv")).unwrap();
     assert_eq!(ca, std::fs::read(d.path().join("isolated.csv")).unwrap());
     assert_eq!(check_rows(&d.path().join("local.csv"), false), (401, 20.0));
+    assert_eq!(left_behind(d.path()), [] as [&str; 0]);
 }
 
 #[test]
@@ -161,19 +191,21 @@ fn the_same_crash_not_isolated_kills_the_master_and_loses_rows() {
         let params = format!("crash_at_step = 26, crash_kind = {kind}");
         let sys = loop_system(d.path(), 5.0, false, &params);
         let out = d.path().join("r");
-        let o = run(&sys, &out, &[]);
+        let o = run(d.path(), &sys, &out, &[]);
         let err = stderr(&o);
         assert_eq!(
             (o.status.signal(), o.status.code()),
             (signal, code),
             "{err}"
         );
-        // What is lost: no error message, no termination of the other FMU, no PNG, and
-        // the rows not yet handed to the CSV writer (up to a quarter second: here all).
+        // What is lost: no error message, no termination of the other FMU, no PNG, the
+        // rows not yet handed to the CSV writer (up to a quarter second: here all), and
+        // the removal of both unpacked archives.
         assert!(!err.contains("crashed"), "{err}");
         assert!(!out.with_extension("png").exists());
         let (rows, _) = check_rows(&out.with_extension("csv"), true);
         assert!(rows < 26, "{rows}");
+        assert_eq!(left_behind(d.path()), ["fmu", "fmu"]);
     }
 }
 
@@ -181,7 +213,7 @@ fn the_same_crash_not_isolated_kills_the_master_and_loses_rows() {
 fn a_missing_worker_is_a_clear_error() {
     let d = tempfile::tempdir().unwrap();
     let sys = loop_system(d.path(), 1.0, true, "");
-    let o = command(&sys, &d.path().join("r"), &[])
+    let o = command(d.path(), &sys, &d.path().join("r"), &[])
         .env("FMI2_WORKER", d.path().join("nope"))
         .output()
         .unwrap();
@@ -191,6 +223,7 @@ fn a_missing_worker_is_a_clear_error() {
         err.contains("cannot isolate the FMU: FMI2_WORKER="),
         "{err}"
     );
+    assert_eq!(left_behind(d.path()), [] as [&str; 0]);
 }
 
 /// The direct children of `pid` (its worker processes).
@@ -243,13 +276,13 @@ fn signal(pid: i64, sig: &str) {
 
 /// SIGINT to the process group (what Ctrl-C in a terminal does) or SIGTERM to the
 /// master: exit 130, the message names the time, the CSV is complete up to it, the plot
-/// is written, no FMU error, and the isolated worker is gone.
+/// is written, no FMU error, the isolated worker is gone and nothing is left behind.
 fn interrupted(sig: &str, to_group: bool) {
     let _g = serial();
     let d = tempfile::tempdir().unwrap();
     let sys = loop_system(d.path(), 1e5, true, "");
     let out = d.path().join("r");
-    let mut cmd = command(&sys, &out, &[]);
+    let mut cmd = command(d.path(), &sys, &out, &[]);
     cmd.stdout(Stdio::null()).stderr(Stdio::piped());
     if to_group {
         cmd.process_group(0);
@@ -283,6 +316,7 @@ fn interrupted(sig: &str, to_group: bool) {
     assert!(out.with_extension("png").is_file());
     assert!(!err.contains("error") && !err.contains("warning"), "{err}");
     assert!(gone(workers[0], Duration::from_secs(2)));
+    assert_eq!(left_behind(d.path()), [] as [&str; 0]);
 }
 
 #[test]
@@ -296,7 +330,8 @@ fn sigterm_stops_cleanly_with_every_row() {
 }
 
 /// SIGKILL: no handler runs. Every complete line of the CSV is intact, at most about a
-/// second of the run is missing, and the isolated worker dies with the master.
+/// second of the run is missing, and the isolated worker dies with the master, removing
+/// its unpacked archive; the master's own stay.
 #[test]
 fn sigkill_keeps_every_complete_line_and_kills_the_worker() {
     let _g = serial();
@@ -305,7 +340,7 @@ fn sigkill_keeps_every_complete_line_and_kills_the_worker() {
         let sys = loop_system(d.path(), 1e5, isolate, "");
         let out = d.path().join("r");
         let csv = out.with_extension("csv");
-        let mut cmd = command(&sys, &out, &[]);
+        let mut cmd = command(d.path(), &sys, &out, &[]);
         let mut child = cmd
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -337,6 +372,12 @@ fn sigkill_keeps_every_complete_line_and_kills_the_worker() {
                 gone(workers[0], Duration::from_secs(2)),
                 "the worker outlived the master"
             );
+            // The worker's folder is gone; what is left is the master's (how many of the
+            // archives it unpacked itself is its business).
+            let left = left_behind(d.path());
+            assert!(left.iter().all(|n| n == "fmu"), "{left:?}");
+        } else {
+            assert_eq!(left_behind(d.path()), ["fmu", "fmu"]);
         }
     }
 }

@@ -19,31 +19,42 @@ def fmu_path(identifier):
 
 
 class Unpacked:
-    """An FMU extracted once per test session, with its model description."""
+    """An FMU extracted into a temporary folder, with its model description: a packaged FMU
+    by model identifier (`Unpacked("ArmPlant")`: target/fmu/ArmPlant.fmu) or any .fmu by
+    path. The folder is the caller's to remove: `cleanup()`, or `with Unpacked(...) as u:`."""
 
-    def __init__(self, identifier):
-        self.path = fmu_path(identifier)
-        self.dir = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix=f"{identifier}-"))
+    def __init__(self, fmu):
+        self.path = fmu if isinstance(fmu, pathlib.Path) else fmu_path(fmu)
         self.md = read_model_description(str(self.path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.var = {v.name: v for v in self.md.modelVariables}
+        self.dir = tempfile.mkdtemp(prefix=f"{self.path.stem}-")
+        try:
+            extract(str(self.path), unzipdir=self.dir)
+        except BaseException:
+            self.cleanup()
+            raise
 
     def cleanup(self):
         shutil.rmtree(self.dir, ignore_errors=True)
 
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.cleanup()
+
 
 @pytest.fixture(scope="session")
 def plant_fmu():
-    u = Unpacked("ArmPlant")
-    yield u
-    u.cleanup()
+    with Unpacked("ArmPlant") as u:
+        yield u
 
 
 @pytest.fixture(scope="session")
 def controller_fmu():
-    u = Unpacked("PrcController")
-    yield u
-    u.cleanup()
+    with Unpacked("PrcController") as u:
+        yield u
 
 
 @pytest.fixture(scope="session")

@@ -4,19 +4,19 @@ plant and a state-space model, each generated with a reference of exactly K = 2
 harmonics, track it to below 1e-6 of its amplitude in an fmpy loop, while scipy's exact
 ZOH of the same model file, fed the recorded inputs, reproduces the plant FMU's outputs.
 """
+import contextlib
 import csv
 import subprocess
-import tempfile
 import tomllib
 
 import numpy as np
 import pytest
 import scipy.linalg
 import scipy.signal
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from conftest import ROOT, Unpacked
+from conftest import ROOT, Unpacked, fmu_path
 from fmpy_master import Component, cosimulate
 
 PRC_FMU = ROOT / "target" / "release" / "prc-fmu"
@@ -32,16 +32,6 @@ def generate(model, name, out, reference=None):
     if reference is not None:
         cmd += ["--reference", str(reference)]
     return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-
-
-class Generated:
-    """A generated FMU extracted, with its model description (like conftest.Unpacked)."""
-
-    def __init__(self, path):
-        self.path = path
-        self.dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix=path.stem + "-"))
-        self.md = read_model_description(str(path))
-        self.var = {v.name: v for v in self.md.modelVariables}
 
 
 def harmonic_reference(p, n=int(round(PERIOD / TS))):
@@ -112,15 +102,19 @@ CASES = {
 
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
+    """{case: (plant, controller)}, each generated and unpacked (removed after the module's
+    tests, also when generating a later case fails)."""
     out = tmp_path_factory.mktemp("generated")
     made = {}
-    for name, (model, p, _) in CASES.items():
-        ref = out / f"{name}_period.csv"
-        write_reference(ref, p)
-        r = generate(ROOT / "models" / "examples" / model, f"G{name}", out, ref)
-        assert r.returncode == 0, r.stderr
-        made[name] = (Generated(out / f"G{name}Plant.fmu"), Generated(out / f"G{name}Controller.fmu"))
-    return made
+    with contextlib.ExitStack() as unpacked:
+        for name, (model, p, _) in CASES.items():
+            ref = out / f"{name}_period.csv"
+            write_reference(ref, p)
+            r = generate(ROOT / "models" / "examples" / model, f"G{name}", out, ref)
+            assert r.returncode == 0, r.stderr
+            made[name] = tuple(unpacked.enter_context(Unpacked(out / f"G{name}{kind}.fmu"))
+                               for kind in ("Plant", "Controller"))
+        yield made
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -173,11 +167,10 @@ def test_generated_arm_has_the_shipped_tables_and_reproduces_the_demo(tmp_path):
     assert r.returncode == 0, r.stderr
     for shipped, made in [("ArmPlant", "ArmPlant"), ("PrcController", "ArmController")]:
         ours = read_model_description(str(tmp_path / f"{made}.fmu"))
-        theirs = Unpacked(shipped)
-        assert _table(ours) == _table(theirs.md), made
+        theirs = read_model_description(str(fmu_path(shipped)))
+        assert _table(ours) == _table(theirs), made
         # `--name Arm` makes the plant's identifier ArmPlant too: then it is the shipped FMU.
-        assert (ours.guid == theirs.md.guid) == (made == shipped)
-        theirs.cleanup()
+        assert (ours.guid == theirs.guid) == (made == shipped)
     demo = subprocess.run([str(PRC_FMU), "run", "--out", str(tmp_path / "demo"), "--plot", "none"],
                           cwd=ROOT, capture_output=True, text=True)
     assert demo.returncode == 0, demo.stderr

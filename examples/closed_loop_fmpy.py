@@ -1,6 +1,8 @@
 """The closed loop ArmPlant + PrcController in a 20-line fmpy master (FMU2Slave), with the
 semantics of `cosim run systems/arm_prc.toml`: one exchange in initialization mode, then
 at every t_k: exchange outputs -> inputs, record, doStep(t_k, h) on both FMUs."""
+import tempfile
+
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -18,11 +20,19 @@ RECORD = [("ArmPlant", "y1"), ("ArmPlant", "y2"), ("PrcController", "u1"), ("Prc
 
 def simulate(params=None, stop=60.0, h=0.05):
     """params: {"Component.variable": Real value}. Returns {"time", "Component.var": array}."""
+    # The FMUs are unpacked into a folder removed afterwards (fmpy's extract() alone would
+    # leave a folder in the temp dir on every call).
+    with tempfile.TemporaryDirectory(prefix="closed_loop_fmpy-") as unpacked:
+        return _simulate(unpacked, params, stop, h)
+
+
+def _simulate(unpacked, params, stop, h):
     fmus, vr = {}, {}
     for name in ("ArmPlant", "PrcController"):                  # --- the 20-line master
         md = read_model_description(str(FMU_DIR / f"{name}.fmu"))
         vr.update({f"{name}.{v.name}": v.valueReference for v in md.modelVariables})
-        fmus[name] = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(FMU_DIR / f"{name}.fmu")),
+        unzipdir = extract(str(FMU_DIR / f"{name}.fmu"), unzipdir=f"{unpacked}/{name}")
+        fmus[name] = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
         fmus[name].instantiate()
     for path, value in (params or {}).items():

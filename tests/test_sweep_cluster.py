@@ -7,6 +7,7 @@ import pathlib
 import shutil
 import subprocess
 import sys
+import tempfile
 
 import pytest
 
@@ -55,12 +56,24 @@ def tree(tmp_path_factory):
     return t
 
 
+@pytest.fixture
+def worker_tmp(tmp_path, monkeypatch):
+    """The temporary folder of the cluster's workers (and of this process), inside the test's
+    own: the workers keep the bundle unpacked there for later batches (prc_sweep/<hash>)
+    and dask its dask-scratch-space, neither of which a test may leave in the system's."""
+    d = tmp_path / "worker-tmp"
+    d.mkdir()
+    monkeypatch.setenv("TMPDIR", str(d))               # worker processes started from here
+    monkeypatch.setattr(tempfile, "tempdir", str(d))   # workers in this process, dask's scratch
+    return d
+
+
 def test_range_spec_and_batches():
     assert prc_sweep.range_spec([0, 1, 2, 5, 7, 8]) == "0-2,5,7-8"
     assert prc_sweep.batches(range(7), 3) == [[0, 1, 2], [3, 4, 5], [6]]
 
 
-def test_cluster_table_equals_the_local_sweep(tree, tmp_path):
+def test_cluster_table_equals_the_local_sweep(tree, tmp_path, worker_tmp):
     from dask.distributed import Client, LocalCluster
 
     sweep = tree / "systems" / "s.toml"
@@ -71,6 +84,8 @@ def test_cluster_table_equals_the_local_sweep(tree, tmp_path):
                       dashboard_address=None) as cluster, Client(cluster) as client:
         st = prc_sweep.collect(client, BINARY, sweep, tmp_path / "dist", batch=3, ship=True)
     assert st["runs"] == 16 and st["batches"] == 6
+    # The bundle was shipped: the workers ran the binary they unpacked.
+    assert list((worker_tmp / "prc_sweep").glob("*/bin/prc-fmu"))
     a, b = table(local / "sweep.csv"), table(tmp_path / "dist" / "sweep.csv")
     assert len(a) == 17
     assert a == b
@@ -82,7 +97,7 @@ def test_cluster_table_equals_the_local_sweep(tree, tmp_path):
     assert sum(r[div] == "1" for r in a[1:]) == 4
 
 
-def test_a_failed_batch_becomes_error_rows(tree, tmp_path):
+def test_a_failed_batch_becomes_error_rows(tree, tmp_path, worker_tmp):
     from dask.distributed import Client, LocalCluster
 
     sweep = tree / "systems" / "s.toml"

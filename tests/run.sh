@@ -1,9 +1,20 @@
 #!/usr/bin/env bash
 # Every test of prc-fmu: Rust (fmt, clippy, unit and integration tests) and Python (fmpy).
+# The whole run has a temporary folder of its own (TMPDIR, a fresh folder in the caller's
+# TMPDIR or /tmp; pytest's basetemp inside it): the run fails, listing them, if the tests
+# leave anything there, and removes the folder when they pass (a failed run keeps it).
 # Usage: bash tests/run.sh        (from anywhere; needs cargo, python3 and, on the first
 #                                  run, network access to crates.io / PyPI; no C library
 #                                  beyond a stock Rust machine's: no libclang)
 set -euo pipefail
+
+# Made before the cd, so that a relative TMPDIR means what the caller meant; absolute,
+# as the tests run in other folders.
+run_tmp=$(mktemp -d "${TMPDIR:-/tmp}/prc-fmu-tests.XXXXXX")
+run_tmp=$(cd "$run_tmp" && pwd)
+export TMPDIR=$run_tmp
+trap '[ ! -d "$run_tmp" ] || echo "tests/run.sh failed; its temporary folder is kept: $run_tmp" >&2' EXIT
+
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 step() { printf '\n== %s\n' "$*"; }
@@ -43,6 +54,17 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; 
 fi
 
 step "pytest"
-"$venv/bin/python" -m pytest tests -q -p no:cacheprovider
+"$venv/bin/python" -m pytest tests -q -p no:cacheprovider --basetemp "$run_tmp/pytest"
+
+step "nothing left in the temporary folder"
+# pytest's own folders (tmp_path) are pytest's to keep; anything else a test (or a process
+# it started) made and did not remove.
+rm -rf "$run_tmp/pytest"
+if [ -n "$(ls -A "$run_tmp")" ]; then
+    echo "the tests left these in their temporary folder $run_tmp:" >&2
+    find "$run_tmp" -mindepth 1 -maxdepth 2 | sort | sed "s|^$run_tmp/|  |" >&2
+    exit 1
+fi
+rmdir "$run_tmp"
 
 step "all tests passed"

@@ -250,14 +250,15 @@ pub fn run(sys: &System, opts: &RunOptions) -> Result<Outcome> {
     }
     let run_time = t2.elapsed();
     m.terminate();
+    // Instances are freed before their FMUs unload and remove the unpacked files, which
+    // starts before the wait for the CSV writer's last rows, so that it runs meanwhile.
+    drop(m.comps);
+    let unload = crate::component::Unload::start(fmus);
     let t3 = Instant::now();
     let streamed = m.streamer.take().map(Streamer::finish);
     let csv_tail = t3.elapsed();
     let mut recording = m.recording;
     recording.finish_ring(rows, m.capacity, |k| sys.time(k));
-    // Instances are freed before their FMUs unload and remove the unpacked files.
-    drop(m.comps);
-    let unload = crate::component::Unload::start(fmus);
     if let Some(h) = meanwhile {
         // A panic in the caller's work is the caller's to see (its result is missing).
         let _ = h.join();

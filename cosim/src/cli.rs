@@ -12,7 +12,7 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 
 use crate::master::{self, Keep, Meanwhile, RunOptions};
-use crate::model::ModelInfo;
+use crate::model::{Loader, ModelInfo};
 use crate::signal::Interpolation;
 use crate::system::{self, Overrides, SingleFmu, Source, System};
 use crate::unpacking::Unpacking;
@@ -106,6 +106,23 @@ pub struct DefaultSystem<'a> {
     pub out: PathBuf,
 }
 
+/// The CLI's [`Loader`]: [`ModelInfo::from_fmu`], after starting to unpack the archive of
+/// a component that runs in this process.
+struct UnpackingLoader<'a> {
+    unpacking: &'a Unpacking,
+    /// `--isolate`: every component runs in a worker.
+    isolate_all: bool,
+}
+
+impl Loader for UnpackingLoader<'_> {
+    fn load(&self, path: &Path, isolated: bool) -> anyhow::Result<ModelInfo> {
+        if !(isolated || self.isolate_all) {
+            self.unpacking.start(path);
+        }
+        ModelInfo::from_fmu(path)
+    }
+}
+
 fn is_fmu(p: &Path) -> bool {
     p.extension().is_some_and(|e| e == "fmu") || p.join("modelDescription.xml").is_file()
 }
@@ -114,14 +131,13 @@ fn is_fmu(p: &Path) -> bool {
 /// until then), 2 when the system or the options are invalid.
 pub fn run(args: RunArgs, verbose: u8, default: Option<DefaultSystem<'_>>) -> Result<ExitCode> {
     let t0 = Instant::now();
-    // Each archive starts unpacking as soon as the system names it, while the rest is
-    // read and checked (crate::unpacking); with --isolate every worker unpacks its own.
+    // The archive of each component run in this process starts unpacking as soon as the
+    // system names it, while the rest is read and checked (crate::unpacking); an isolated
+    // component's worker unpacks its own.
     let unpacking = Arc::new(Unpacking::default());
-    let loader = |p: &Path| {
-        if !args.isolate {
-            unpacking.start(p);
-        }
-        ModelInfo::from_fmu(p)
+    let loader = UnpackingLoader {
+        unpacking: &unpacking,
+        isolate_all: args.isolate,
     };
     if args.parameter_set.is_some() && !args.file.as_deref().is_some_and(ssp::is_ssp) {
         eprintln!("error: --parameter-set is for an SSP system (.ssp or .ssd)");

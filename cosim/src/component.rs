@@ -86,8 +86,9 @@ pub fn instantiate(
             }
         });
     }
-    // Isolated workers are started from this thread: a worker dies with the thread
-    // that started it (PR_SET_PDEATHSIG), so never from a short-lived one.
+    // Isolated workers are started from this thread, not a short-lived one: where the
+    // kernel has no pidfds (Linux before 5.3) a worker dies with the thread that started
+    // it (PR_SET_PDEATHSIG); elsewhere it lives as long as this process.
     let (opened, workers) = parallel_map(
         &files,
         |&ci| {

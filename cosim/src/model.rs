@@ -98,6 +98,22 @@ pub struct ModelInfo {
     by_name: HashMap<String, usize>,
 }
 
+/// What reads the model description of a component's FMU while a system is checked:
+/// normally [`ModelInfo::from_fmu`] — every `Fn(&Path) -> anyhow::Result<ModelInfo>` is
+/// one. The CLI's also starts unpacking the archive of a component that runs in the
+/// master's process ([`crate::unpacking`]).
+pub trait Loader {
+    /// The model description of the FMU at `path`; `isolated` says that the component
+    /// runs in a worker process of its own (which opens the FMU itself).
+    fn load(&self, path: &Path, isolated: bool) -> anyhow::Result<ModelInfo>;
+}
+
+impl<F: Fn(&Path) -> anyhow::Result<ModelInfo>> Loader for F {
+    fn load(&self, path: &Path, _isolated: bool) -> anyhow::Result<ModelInfo> {
+        self(path)
+    }
+}
+
 impl ModelInfo {
     /// The master's view of a parsed model description; refuses FMUs without a
     /// co-simulation interface.

@@ -4,8 +4,10 @@
 //! its own, so the extraction runs while the rest of the system is read and checked, and
 //! the run takes the unpacked folder ([`crate::component::instantiate`]) instead of
 //! unpacking again. Only files are unpacked here — no FMU code is loaded — so this is
-//! safe ahead of validation, also for a component that will then run isolated (its
-//! worker unpacks its own copy; the one made here is removed unused).
+//! safe ahead of validation. The CLI's [`crate::model::Loader`] leaves the archives of
+//! isolated components alone (their workers unpack their own); an unpacking the run does
+//! not take (a system refused after its FMUs were read) is removed when the `Unpacking`
+//! is dropped.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};

@@ -331,7 +331,7 @@ fn sigterm_stops_cleanly_with_every_row() {
 
 /// SIGKILL: no handler runs. Every complete line of the CSV is intact, at most about a
 /// second of the run is missing, and the isolated worker dies with the master, removing
-/// its unpacked archive; the master's own stay.
+/// its unpacked archive; the master's own (of the component in its process) stays.
 #[test]
 fn sigkill_keeps_every_complete_line_and_kills_the_worker() {
     let _g = serial();
@@ -372,10 +372,9 @@ fn sigkill_keeps_every_complete_line_and_kills_the_worker() {
                 gone(workers[0], Duration::from_secs(2)),
                 "the worker outlived the master"
             );
-            // The worker's folder is gone; what is left is the master's (how many of the
-            // archives it unpacked itself is its business).
-            let left = left_behind(d.path());
-            assert!(left.iter().all(|n| n == "fmu"), "{left:?}");
+            // The worker's folder is gone; what is left is the master's own unpacked
+            // ArmPlant (the isolated component's archive is unpacked by its worker only).
+            assert_eq!(left_behind(d.path()), ["fmu"]);
         } else {
             assert_eq!(left_behind(d.path()), ["fmu", "fmu"]);
         }

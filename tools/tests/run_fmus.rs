@@ -18,7 +18,7 @@ fn load(toml: &str, ov: &Overrides) -> System {
         text: toml,
         base_dir: fmu_dir().to_path_buf(),
     };
-    match system::load(&src, ov, &|p| ModelInfo::from_fmu(p)) {
+    match system::load(&src, ov, &ModelInfo::from_fmu) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     }

@@ -38,7 +38,7 @@ use std::path::{Path, PathBuf};
 use fmi2_host::archive::{ArchiveLimits, extract_zip};
 use tempfile::TempDir;
 
-use crate::model::ModelInfo;
+use crate::model::Loader;
 use crate::system::{Overrides, System, SystemError};
 use xml::{SspProblem, XmlFile};
 
@@ -83,12 +83,12 @@ pub fn is_ssp(path: &Path) -> bool {
 
 /// Reads and validates the SSP at `path` (`.ssp` or `.ssd`). `parameter_set` is
 /// `--parameter-set`; `load` reads an FMU's model description (normally
-/// [`ModelInfo::from_fmu`]).
+/// [`crate::model::ModelInfo::from_fmu`], see [`Loader`]).
 pub fn load(
     path: &Path,
     parameter_set: Option<&str>,
     overrides: &Overrides,
-    load: &dyn Fn(&Path) -> anyhow::Result<ModelInfo>,
+    load: &dyn Loader,
 ) -> Result<SspSystem, SystemError> {
     let name = path.display().to_string();
     let fail = |problems: Vec<String>| SystemError {

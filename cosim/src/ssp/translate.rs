@@ -12,7 +12,7 @@ use std::path::{Component as PathPart, Path, PathBuf};
 use super::params::{self, BindingValues, MapEntry, Mapping, Param, ParamValue};
 use super::ssd::{ElemRef, Ssd};
 use super::xml::{Origin, SspProblem, XmlFile};
-use crate::model::{Causality, ModelInfo, VarType};
+use crate::model::{Causality, Loader, ModelInfo, VarType};
 use crate::system::{Loc, Overrides, Problem, Source, System, validate_source};
 
 /// The package being read.
@@ -167,7 +167,7 @@ pub(crate) fn build(
     pkg: &Package<'_>,
     mut ssd: Ssd,
     overrides: &Overrides,
-    load: &dyn Fn(&Path) -> anyhow::Result<ModelInfo>,
+    load: &dyn Loader,
 ) -> Result<System, Vec<String>> {
     let ctx = Ctx {
         pkg,
@@ -180,7 +180,7 @@ pub(crate) fn build(
         if let Some(i) = cache.borrow().get(p) {
             return Ok(i.clone());
         }
-        let info = load(p)?;
+        let info = load.load(p, false)?;
         cache.borrow_mut().insert(p.to_path_buf(), info.clone());
         Ok(info)
     };

@@ -32,7 +32,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::model::{ModelInfo, VarType};
+use crate::model::{Loader, ModelInfo, VarType};
 use crate::schedule::Schedule;
 use crate::signal::{Interpolation, SignalTable, Values};
 
@@ -308,12 +308,12 @@ pub fn read_file(path: &Path) -> anyhow::Result<String> {
 }
 
 /// Parse and validate a system description. `load` reads an FMU's model description
-/// (normally [`ModelInfo::from_fmu`]). Texts over [`MAX_FILE_SIZE`] are refused; the
+/// (normally [`ModelInfo::from_fmu`]; see [`Loader`]). Texts over [`MAX_FILE_SIZE`] are refused; the
 /// TOML parser bounds nesting (deep arrays, inline tables and dotted keys are errors).
 pub fn load(
     src: &Source<'_>,
     overrides: &Overrides,
-    load: &dyn Fn(&Path) -> anyhow::Result<ModelInfo>,
+    load: &dyn Loader,
 ) -> Result<System, SystemError> {
     validate_source(src, overrides, load).map_err(|problems| SystemError {
         file: src.name.clone(),
@@ -329,7 +329,7 @@ pub fn load(
 pub(crate) fn validate_source(
     src: &Source<'_>,
     overrides: &Overrides,
-    load: &dyn Fn(&Path) -> anyhow::Result<ModelInfo>,
+    load: &dyn Loader,
 ) -> Result<System, Vec<Problem>> {
     if src.text.len() > MAX_FILE_SIZE {
         return Err(vec![Problem {

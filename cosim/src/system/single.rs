@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{Loc, Overrides, Problem, Source, System, SystemError, load};
-use crate::model::ModelInfo;
+use crate::model::Loader;
 use crate::signal::{Interpolation, SignalTable};
 
 /// What `cosim run MODEL.fmu` was asked.
@@ -36,10 +36,7 @@ pub struct SingleFmu {
 const COMPONENT: &str = "fmu";
 
 /// The system of a run of one FMU.
-pub fn single_fmu(
-    req: &SingleFmu,
-    load_info: &dyn Fn(&Path) -> anyhow::Result<ModelInfo>,
-) -> Result<System, SystemError> {
+pub fn single_fmu(req: &SingleFmu, load_info: &dyn Loader) -> Result<System, SystemError> {
     let name = req.fmu.display().to_string();
     let fail = |message: String| SystemError {
         file: name.clone(),
@@ -52,7 +49,9 @@ pub fn single_fmu(
             },
         )],
     };
-    let info = load_info(&req.fmu).map_err(|e| fail(format!("{e:#}")))?;
+    let info = load_info
+        .load(&req.fmu, req.isolate)
+        .map_err(|e| fail(format!("{e:#}")))?;
     let start = req.start.or(info.default_start).unwrap_or(0.0);
     let stop = req.stop.or(info.default_stop).unwrap_or(start + 1.0);
     let step = req

@@ -3,7 +3,6 @@
 //! collected with its location; nothing stops at the first.
 
 use std::collections::{BTreeMap, HashMap};
-use std::path::Path;
 
 use toml::Spanned;
 
@@ -12,7 +11,7 @@ use super::{
     Component, Connection, Loc, Node, Overrides, Period, Problem, Report, Signal, Source, System,
     Tracking, Value,
 };
-use crate::model::{Causality, ModelInfo, VarType};
+use crate::model::{Causality, Loader, VarType};
 use crate::schedule::{self, Schedule};
 use crate::signal::{Interpolation, SignalTable};
 
@@ -64,7 +63,7 @@ impl Validator {
         src: &Source<'_>,
         raw: RawSystem,
         ov: &Overrides,
-        load: &dyn Fn(&Path) -> anyhow::Result<ModelInfo>,
+        load: &dyn Loader,
     ) -> Option<System> {
         let timing = self.timing(&raw, ov);
         let mut names: HashMap<String, Loc> = HashMap::new();
@@ -168,7 +167,7 @@ impl Validator {
         src: &Source<'_>,
         raw: Vec<Spanned<super::raw::RawComponent>>,
         names: &mut HashMap<String, Loc>,
-        load: &dyn Fn(&Path) -> anyhow::Result<ModelInfo>,
+        load: &dyn Loader,
     ) -> (Vec<Component>, Vec<CompExtra>) {
         let mut components = Vec::new();
         let mut extra = Vec::new();
@@ -178,7 +177,7 @@ impl Validator {
             self.check_name(&name, span(&c.name), names);
             let path = src.base_dir.join(c.fmu.get_ref());
             let info = if path.exists() {
-                match load(&path) {
+                match load.load(&path, c.isolate) {
                     Ok(info) => Some(info),
                     Err(e) => {
                         self.err(

@@ -105,8 +105,7 @@ impl Study {
             step: None,
             set: settings.to_vec(),
         };
-        let system =
-            system::load(&src, &ov, &|p| ModelInfo::from_fmu(p)).map_err(|e| anyhow!("{e}"))?;
+        let system = system::load(&src, &ov, &ModelInfo::from_fmu).map_err(|e| anyhow!("{e}"))?;
         let outcome = master::run(
             &system,
             &RunOptions {

@@ -192,7 +192,7 @@ pub fn load_base_system(
         problems: vec![format!("  {name}: {message}")],
     };
     if cosim::ssp::is_ssp(path) {
-        let ssp = cosim::ssp::load(path, None, overrides, &|p| ModelInfo::from_fmu(p))?;
+        let ssp = cosim::ssp::load(path, None, overrides, &ModelInfo::from_fmu)?;
         let (sys, guard) = ssp.into_parts();
         return Ok((sys, Some(guard)));
     }
@@ -206,7 +206,7 @@ pub fn load_base_system(
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or_else(|| PathBuf::from(".")),
     };
-    system::load(&src, overrides, &|p| ModelInfo::from_fmu(p)).map(|s| (s, None))
+    system::load(&src, overrides, &ModelInfo::from_fmu).map(|s| (s, None))
 }
 
 /// Reads and validates the sweep file `path` (loading the base system's FMU descriptions).

@@ -93,7 +93,7 @@ impl Instance {
             .clone()
             .unwrap_or_else(std::env::temp_dir);
         let temp = tempfile::Builder::new()
-            .prefix("fmi2-worker-")
+            .prefix(super::FOLDER_PREFIX)
             .tempdir_in(&temp_parent)
             .map_err(|e| SpawnError::Start(temp_parent.clone(), e))?;
         let mut child = Command::new(&worker)

@@ -37,6 +37,10 @@ pub const WORKER_NAME: &str = "fmi2-worker";
 /// spawn, before any request, so a master killed at once is covered too).
 const FOLDER_ENV: &str = "FMI2_WORKER_FOLDER";
 
+/// How the names of the folders the master makes for its workers begin; a worker removes
+/// only a folder named so.
+const FOLDER_PREFIX: &str = "fmi2-worker-";
+
 /// How a worker process ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Death {

@@ -9,8 +9,8 @@ use std::time::Duration;
 
 use fmi2_types::ffi::fmi2Status;
 
-use super::FOLDER_ENV;
 use super::wire::{self, Fields, Frame, Malformed};
+use super::{FOLDER_ENV, FOLDER_PREFIX};
 use crate::archive::ArchiveLimits;
 use crate::fmu::{Fmu, OpenOptions};
 use crate::instance::co_simulation::StatusKind;
@@ -41,6 +41,11 @@ fn protocol_output() -> std::io::Result<File> {
 /// nothing can be created in it (the extraction makes only folders below it).
 fn remove_folder(folder: Option<&Path>) {
     let Some(folder) = folder else { return };
+    // Only a folder a master made: the variable could name anything.
+    let name = folder.file_name().and_then(|n| n.to_str());
+    if !name.is_some_and(|n| n.starts_with(FOLDER_PREFIX)) {
+        return;
+    }
     for _ in 0..100 {
         match std::fs::remove_dir_all(folder) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
@@ -385,4 +390,27 @@ fn serve_one(
         _ => return Err(Malformed),
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The worker removes the folder `$FMI2_WORKER_FOLDER` names only when it is named as
+    /// the master names its workers' folders.
+    #[test]
+    fn only_a_workers_folder_is_removed() {
+        let parent = tempfile::tempdir().unwrap();
+        let other = parent.path().join("data");
+        let ours = parent.path().join(format!("{FOLDER_PREFIX}abc"));
+        for d in [&other, &ours] {
+            std::fs::create_dir_all(d.join("binaries")).unwrap();
+            std::fs::write(d.join("binaries/x"), b"x").unwrap();
+        }
+        remove_folder(Some(&other));
+        remove_folder(Some(&ours));
+        remove_folder(None);
+        assert!(other.join("binaries/x").is_file());
+        assert!(!ours.exists());
+    }
 }

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use fmi2_host::archive::ArchiveLimits;
 use fmi2_host::isolated::{Death, Instance, SpawnOptions};
 use fmi2_host::{CallError, Logger};
+use fmi2_testkit::process::gone;
 
 mod support;
 use support::{E, MD, Sandbox, hostile_so, zip_bytes};
@@ -38,21 +39,6 @@ fn spawn(fmu: &Path, name: &str, temp_parent: &Path) -> Instance {
     match Instance::spawn(fmu, name, false, false, Logger::new(), &opts) {
         Ok(i) => i,
         Err(e) => panic!("{e}"),
-    }
-}
-
-/// Whether process `pid` is gone (or a zombie) within `within`.
-fn gone(pid: u32, within: Duration) -> bool {
-    let until = Instant::now() + within;
-    loop {
-        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
-        if stat.is_empty() || stat.contains(") Z ") {
-            return true;
-        }
-        if Instant::now() > until {
-            return false;
-        }
-        std::thread::sleep(Duration::from_millis(10));
     }
 }
 

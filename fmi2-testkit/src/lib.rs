@@ -7,11 +7,13 @@
 //! * [`slave`]: a minimal handle over a library or an FMU crate's linked rlib, for
 //!   benchmarks and allocation counts; [`alloc`]: a counting global allocator;
 //! * [`fuzz`]: the text mutator and fixed-seed runner of the readers' fuzz tests;
-//! * [`plot`]: curves read back out of a PNG plot, to check a figure against its data.
+//! * [`plot`]: curves read back out of a PNG plot, to check a figure against its data;
+//! * [`process`]: whether a process the tests started or killed is gone.
 
 pub mod alloc;
 pub mod fuzz;
 pub mod plot;
+pub mod process;
 pub mod slave;
 
 pub use fmi2_host::ffi::*;

@@ -18,6 +18,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use fmi2_testkit::process::gone;
 use prc_fmu::package;
 
 mod common;
@@ -233,21 +234,6 @@ fn children(pid: u32) -> Vec<u32> {
         .split_whitespace()
         .filter_map(|p| p.parse().ok())
         .collect()
-}
-
-/// Whether `pid` is gone (or a zombie) within `within`.
-fn gone(pid: u32, within: Duration) -> bool {
-    let until = Instant::now() + within;
-    loop {
-        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
-        if stat.is_empty() || stat.contains(") Z ") {
-            return true;
-        }
-        if Instant::now() > until {
-            return false;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
 }
 
 /// Wait until the CSV has at least `rows` complete rows; return its last time then.

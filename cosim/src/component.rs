@@ -59,10 +59,10 @@ impl std::fmt::Debug for Unload {
 /// component, each with a logger from `logger`.
 ///
 /// The opening (unzip — or the folder `unpacked` holds for the file —, modelDescription,
-/// dlopen) of the distinct files and the start of the isolated workers run in parallel, on at most as many threads as there are cores;
-/// the local instances are then made in file order. Errors are those of a run in file
-/// order: the first component that fails is reported (files after it may have been
-/// opened meanwhile; they are closed again).
+/// dlopen) of the distinct files and the start of the isolated workers run in parallel,
+/// on at most as many threads as there are cores; the local instances are then made in
+/// file order. Errors are those of a run in file order: the first component that fails
+/// is reported (files after it may have been opened meanwhile; they are closed again).
 pub fn instantiate(
     sys: &System,
     logging_on: bool,

@@ -6,7 +6,11 @@
 //! Integers and Booleans too — and Strings into reused buffers) and sends the chunk when
 //! it is full or a quarter of a second has passed; the writer formats it (same text as
 //! [`crate::output`]), writes it with one `write` of whole lines and flushes, then sends
-//! the empty chunk back for reuse. After the first few chunks nothing is allocated.
+//! the empty chunk back for reuse. The writer makes [`SPARE`] empty chunks when it starts
+//! (while the FMUs initialize), so the loop finds one waiting and allocates nothing: the
+//! writer falls a few chunks behind at first (it closes the previous run's CSV after its
+//! first chunk) and stays about one behind, so without spares the loop made five or six
+//! chunks in the hour, their page faults on its core; with three, two to four.
 //!
 //! Towards the end of the run the chunks get shorter (each at most as long as the rows
 //! still to come, see [`hand_over`]), so the writer formats the tail while the loop still
@@ -35,6 +39,10 @@ const MAX_DELAY: Duration = Duration::from_millis(250);
 /// everything else, so with room for only two chunks the hour's loop waited 0.7–3.6 ms
 /// of its 35 ms. Bounded, so a stalled disk costs memory only up to this.
 const BACKLOG: usize = 32;
+
+/// Empty chunks the writer makes for the loop when it starts (1 MB for ten columns);
+/// with six, the hour's loop makes no chunk of its own beyond the first in 9 runs of 10.
+const SPARE: usize = 6;
 
 /// How a column's cells are written.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -252,6 +260,9 @@ fn writer(
     rx: Receiver<Chunk>,
     back: SyncSender<Chunk>,
 ) -> std::io::Result<()> {
+    for _ in 0..SPARE {
+        let _ = back.try_send(Chunk::new(kinds.len()));
+    }
     let mut f = crate::output::RealText::new();
     let mut i = itoa::Buffer::new();
     let mut line = Vec::with_capacity(1 << 16);

@@ -20,7 +20,7 @@ use crate::png_out::save_strips_png_on;
 pub use crate::png_out::{Canvases, Compression, save_png};
 use crate::recording::Recording;
 use crate::report::last_period;
-use crate::system::{Node, System};
+use crate::system::{Node, Report, System};
 use crate::text_cache::{CachedText, TextCache};
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
@@ -96,9 +96,12 @@ pub fn run_figure(
     // Palette: 0 blue, 1 orange, 2 green, 3 red.
     let mut columns: Vec<Vec<Panel>> = Vec::new();
     let mut bottom: Option<Panel> = None;
-    match sys.report.as_ref().filter(|r| !r.tracking.is_empty()) {
-        Some(r) => {
-            let paired = r.controls.len() == r.tracking.len();
+    match tracking(sys) {
+        Some(Tracking {
+            report: r,
+            paired,
+            shared_controls,
+        }) => {
             for (i, t) in r.tracking.iter().enumerate() {
                 let y = data(t.output);
                 let rf = data(t.reference);
@@ -147,7 +150,7 @@ pub fn run_figure(
                 }
                 columns.push(panels);
             }
-            if !paired && !r.controls.is_empty() {
+            if shared_controls {
                 bottom = Some(panel(
                     "control signals".into(),
                     "u".into(),
@@ -206,15 +209,36 @@ pub fn write_png(
 /// panels depend only on the system's `[report]` and recorded variables), to make its
 /// [`Canvases`] ahead of the drawing: the CLI makes them while the FMUs initialize.
 pub fn canvas_sizes(sys: &System) -> (u32, Vec<u32>) {
-    let (ncols, nrows, bottom) = match sys.report.as_ref().filter(|r| !r.tracking.is_empty()) {
-        Some(r) => {
-            let paired = r.controls.len() == r.tracking.len();
-            let bottom = !paired && !r.controls.is_empty();
-            (r.tracking.len(), 2 + usize::from(paired), bottom)
-        }
+    let (ncols, nrows, bottom) = match tracking(sys) {
+        Some(t) => (
+            t.report.tracking.len(),
+            2 + usize::from(t.paired),
+            t.shared_controls,
+        ),
         None => (1, sys.record.len().min(MAX_PANELS), false),
     };
     strip_sizes(ncols, nrows, bottom)
+}
+
+/// How the run figure lays out a report with tracking pairs (for [`run_figure`] and
+/// [`canvas_sizes`] alike).
+struct Tracking<'a> {
+    report: &'a Report,
+    /// As many controls as pairs: each column ends with its own control panel.
+    paired: bool,
+    /// Otherwise the controls (if any) share a full-width bottom panel.
+    shared_controls: bool,
+}
+
+/// The system's report, when it has tracking pairs, and how the figure lays it out.
+fn tracking(sys: &System) -> Option<Tracking<'_>> {
+    let r = sys.report.as_ref().filter(|r| !r.tracking.is_empty())?;
+    let paired = r.controls.len() == r.tracking.len();
+    Some(Tracking {
+        report: r,
+        paired,
+        shared_controls: !paired && !r.controls.is_empty(),
+    })
 }
 
 /// Most panels of a run without a `[report]` (its first recorded variables).
@@ -252,8 +276,7 @@ impl RunFigure {
         canvases: Option<Canvases>,
     ) -> Result<()> {
         register_font();
-        let ncols = self.columns.len().max(1);
-        let nrows = self.columns.iter().map(Vec::len).max().unwrap_or(1).max(1);
+        let (ncols, nrows) = self.grid();
         let (width, heights) = strip_sizes(ncols, nrows, self.bottom.is_some());
         // Each glyph is rasterized once for the whole figure.
         let text = TextCache::new();
@@ -280,10 +303,15 @@ impl RunFigure {
 
     /// Whether `canvases` fit this figure's strips.
     pub fn fits(&self, canvases: &Canvases) -> bool {
-        let ncols = self.columns.len();
-        let nrows = self.columns.iter().map(Vec::len).max().unwrap_or(1);
+        let (ncols, nrows) = self.grid();
         let (width, heights) = strip_sizes(ncols, nrows, self.bottom.is_some());
         canvases.fits(width, &heights)
+    }
+
+    /// Columns and panel rows (at least one of each).
+    fn grid(&self) -> (usize, usize) {
+        let nrows = self.columns.iter().map(Vec::len).max().unwrap_or(1);
+        (self.columns.len().max(1), nrows.max(1))
     }
 }
 

@@ -322,7 +322,7 @@ fn run_system(
         let slot = Arc::clone(&canvases);
         Meanwhile(Arc::new(move || {
             let made = plot::Canvases::new(width, &heights);
-            *slot.lock().unwrap_or_else(|p| p.into_inner()) = Some(made);
+            *crate::lock(&slot) = Some(made);
         }))
     });
     let outcome = master::run(
@@ -363,7 +363,7 @@ fn run_system(
         && rec.time.len() >= 2
     {
         let png = out.with_extension("png");
-        let canvases = canvases.lock().unwrap_or_else(|p| p.into_inner()).take();
+        let canvases = crate::lock(&canvases).take();
         plot::write_png(sys, rec, period, all, &png, canvases)?;
         println!("wrote {}", png.display());
     }

@@ -35,3 +35,9 @@ pub mod stream;
 pub mod system;
 pub mod text_cache;
 pub mod unpacking;
+
+/// `m`'s guard, also when another thread panicked while holding it: the data behind the
+/// crate's mutexes (caches, slots, queues) stays valid whatever a panic interrupted.
+pub(crate) fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}

@@ -51,12 +51,7 @@ impl TextCache {
     /// without an outline (a space).
     fn glyph(&self, c: char, size: f64) -> Option<Arc<Glyph>> {
         let key = (c, size.to_bits());
-        if let Some(g) = self
-            .glyphs
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .get(&key)
-        {
+        if let Some(g) = crate::lock(&self.glyphs).get(&key) {
             return g.clone();
         }
         let font = self.font.as_scaled(size as f32);
@@ -73,10 +68,7 @@ impl TextCache {
                 pixels,
             })
         });
-        self.glyphs
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .insert(key, glyph.clone());
+        crate::lock(&self.glyphs).insert(key, glyph.clone());
         glyph
     }
 }

@@ -10,10 +10,12 @@
 //! is dropped.
 
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, MutexGuard};
+use std::sync::Mutex;
 use std::thread::JoinHandle;
 
 use fmi2_host::archive::{ArchiveError, ArchiveLimits, FmuDir};
+
+use crate::lock;
 
 type Pending = JoinHandle<Result<FmuDir, ArchiveError>>;
 
@@ -89,10 +91,6 @@ impl std::fmt::Debug for Unpacking {
             .entries(pending.iter().map(|(p, _)| p))
             .finish()
     }
-}
-
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 #[cfg(test)]

@@ -25,6 +25,8 @@ use std::sync::{Condvar, Mutex, OnceLock};
 
 use anyhow::{Context, Result, anyhow};
 
+use crate::lock;
+
 use super::deflate::{Deflater, Part, zlib_join};
 use super::{Compression, save_png, save_png_idat, threads};
 
@@ -140,15 +142,12 @@ where
     F: Fn(usize, &mut [u8], u32, u32) -> Result<()> + Sync,
 {
     fn signal(&self) {
-        let _guard = self.lock.lock().unwrap_or_else(|p| p.into_inner());
+        let _guard = lock(&self.lock);
         self.done.notify_all();
     }
 
     fn fail(&self, e: anyhow::Error) {
-        self.error
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .get_or_insert(e);
+        lock(&self.error).get_or_insert(e);
         self.failed.store(true, Ordering::SeqCst);
         self.signal();
     }
@@ -173,7 +172,7 @@ where
 
     /// Strip `s` once it is drawn; None when a drawing failed.
     fn wait_for(&self, s: usize) -> Option<&[u8]> {
-        let mut guard = self.lock.lock().unwrap_or_else(|p| p.into_inner());
+        let mut guard = lock(&self.lock);
         loop {
             if let Some(buf) = self.strips[s].get() {
                 return Some(buf);
@@ -315,7 +314,7 @@ where
         }
         parts
     });
-    if let Some(e) = pool.error.lock().unwrap_or_else(|p| p.into_inner()).take() {
+    if let Some(e) = lock(&pool.error).take() {
         return Err(e.context(format!("cannot draw {}", path.display())));
     }
     let height = heights.iter().sum();
@@ -343,10 +342,6 @@ where
             save_png(path, &image, width, height, Compression::Small)
         }
     }
-}
-
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 #[cfg(test)]

@@ -61,6 +61,13 @@ fn plant_with_signal(
 }
 
 /// u1 = 0.1 until 5 s, then u1 = -0.2 and d2 = 0.05.
+/// ArmPlant in a loop with the FaultInjector, whose step from t = 1.25 fails (26 rows
+/// recorded, an Integer column among them).
+const FAILS_AT_1_25: &str = "stop = 5.0\nstep = 0.05\nconnections = [\"ArmPlant.y1 -> F.u\", \"F.y -> ArmPlant.u1\"]\n\
+         record = [\"ArmPlant.y1\", \"F.y\", \"F.steps\"]\n\
+         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\n\
+         [[components]]\nname = \"F\"\nfmu = \"FaultInjector.fmu\"\nparameters = { fail_at = 1.25 }\n";
+
 const STEP_AT_5_S: &str = "time,u1,d2\n0,0.1,0\n5,0.1,0\n5,-0.2,0.05\n";
 /// u = (0.1, 0) until 100 s, then (-0.2, 0.3).
 const STEP_AT_100_S: &str = "time,u1,u2\n0,0.1,0\n100,0.1,0\n100,-0.2,0.3\n";
@@ -113,11 +120,7 @@ fn plant_driven_by_a_csv_signal() {
 #[test]
 fn an_fmu_error_mid_run_stops_with_its_message_and_keeps_the_rows() {
     cosim::logging::init(0);
-    let toml = "stop = 5.0\nstep = 0.05\nconnections = [\"ArmPlant.y1 -> F.u\", \"F.y -> ArmPlant.u1\"]\n\
-         record = [\"ArmPlant.y1\", \"F.y\", \"F.steps\"]\n\
-         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\n\
-         [[components]]\nname = \"F\"\nfmu = \"FaultInjector.fmu\"\nparameters = { fail_at = 1.25 }\n";
-    let sys = load(toml, &Overrides::default());
+    let sys = load(FAILS_AT_1_25, &Overrides::default());
     let out = master::run(&sys, &RunOptions::default()).unwrap();
     let f = format!("{:#}", out.failure.expect("the run must fail"));
     assert_eq!(
@@ -425,11 +428,7 @@ fn a_run_keeping_its_last_rows_holds_those_of_the_whole_run() {
         }
     };
     // Stopped early by an FMU error at t = 1.25 (26 rows), with an Integer column.
-    let toml = "stop = 5.0\nstep = 0.05\nconnections = [\"ArmPlant.y1 -> F.u\", \"F.y -> ArmPlant.u1\"]\n\
-         record = [\"ArmPlant.y1\", \"F.y\", \"F.steps\"]\n\
-         [[components]]\nname = \"ArmPlant\"\nfmu = \"ArmPlant.fmu\"\n\
-         [[components]]\nname = \"F\"\nfmu = \"FaultInjector.fmu\"\nparameters = { fail_at = 1.25 }\n";
-    let sys = load(toml, &Overrides::default());
+    let sys = load(FAILS_AT_1_25, &Overrides::default());
     let all = master::run(&sys, &RunOptions::default()).unwrap();
     assert_eq!((all.rows, all.recording.time.len()), (26, 26));
     for n in [1, 7, 25, 26, 27, 101] {

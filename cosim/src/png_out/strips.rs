@@ -30,8 +30,9 @@ use crate::lock;
 use super::deflate::{Deflater, Part, zlib_join};
 use super::{Compression, save_png, save_png_idat, threads};
 
-/// Rows per deflate part: a strip of 300 rows is deflated in three parts (each part's
-/// compressor setup zeroes some 300 kB, so fewer, longer parts cost less).
+/// Rows per deflate part: a strip of 300 rows is deflated in three parts (each part
+/// starts with an empty dictionary and resets its thread's compressor, whose hash table
+/// is cleared then, so fewer, longer parts cost less).
 const PART_ROWS: u32 = 100;
 
 /// A task of the pool.

@@ -187,8 +187,9 @@ impl Streamer {
             .and_then(|()| w.flush())
             .with_context(|| format!("cannot write {}", path.display()))?;
         let (to_writer, from_loop) = sync_channel::<Chunk>(BACKLOG);
-        // Every chunk comes back for reuse.
-        let (to_loop, back) = sync_channel::<Chunk>(BACKLOG + 2);
+        // Every chunk comes back for reuse: room for all but the loop's current one (those
+        // waiting for the writer, the writer's own and its spares).
+        let (to_loop, back) = sync_channel::<Chunk>(BACKLOG + 1 + SPARE);
         let writer = std::thread::Builder::new()
             .name("csv-writer".into())
             .spawn(move || writer(w, previous, kinds, from_loop, to_loop))

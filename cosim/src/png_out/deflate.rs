@@ -44,16 +44,15 @@ impl Deflater {
         Deflater(Compress::new(flate2::Compression::new(FAST_LEVEL), false))
     }
 
-    /// Deflate image rows, each given as the byte slices it is made of left to right
-    /// (the pieces of a strip, or one slice), as PNG image data with filter type 0
-    /// (None) on every row; `last` ends the stream, otherwise the part ends with a sync
-    /// flush so that the next part can follow it. The compressor starts afresh (reset), so
-    /// a part's bytes do not depend on what it deflated before.
-    pub(super) fn part<'a, R, S>(&mut self, rows: R, last: bool) -> std::io::Result<Part>
-    where
-        R: Iterator<Item = S>,
-        S: IntoIterator<Item = &'a [u8]>,
-    {
+    /// Deflate image rows (RGB bytes each) as PNG image data with filter type 0 (None)
+    /// on every row; `last` ends the stream, otherwise the part ends with a sync flush so
+    /// that the next part can follow it. The compressor starts afresh (reset), so a part's
+    /// bytes do not depend on what it deflated before.
+    pub(super) fn part<'a>(
+        &mut self,
+        rows: impl Iterator<Item = &'a [u8]>,
+        last: bool,
+    ) -> std::io::Result<Part> {
         let c = &mut self.0;
         c.reset();
         let mut out = Vec::with_capacity(1 << 16);
@@ -63,11 +62,9 @@ impl Deflater {
             feed(c, &[0], &mut out, FlushCompress::None)?;
             adler = zlib_rs::adler32::adler32(adler, &[0]);
             len += 1;
-            for seg in row {
-                feed(c, seg, &mut out, FlushCompress::None)?;
-                adler = zlib_rs::adler32::adler32(adler, seg);
-                len += seg.len() as u64;
-            }
+            feed(c, row, &mut out, FlushCompress::None)?;
+            adler = zlib_rs::adler32::adler32(adler, row);
+            len += row.len() as u64;
         }
         let flush = if last {
             FlushCompress::Finish

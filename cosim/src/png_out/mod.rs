@@ -161,7 +161,7 @@ mod tests {
                     .iter()
                     .enumerate()
                     .map(|(i, c)| {
-                        let rows = c.iter().map(|r| std::iter::once(*r));
+                        let rows = c.iter().copied();
                         d.part(rows, i + 1 == chunks.len()).unwrap()
                     })
                     .collect()
@@ -172,7 +172,7 @@ mod tests {
                     .iter()
                     .enumerate()
                     .flat_map(|(i, c)| {
-                        let rows = c.iter().map(|r| std::iter::once(*r));
+                        let rows = c.iter().copied();
                         Deflater::new().part(rows, i + 1 == chunks.len())
                     })
                     .collect::<Vec<Part>>(),

@@ -204,7 +204,7 @@ where
                         return parts;
                     };
                     let bytes = &buf[rows.start as usize * row..rows.end as usize * row];
-                    let rows = bytes.chunks(row.max(1)).map(std::iter::once);
+                    let rows = bytes.chunks(row.max(1));
                     let d = deflater
                         .get_or_insert_with(|| lock(&self.deflaters).pop().unwrap_or_default());
                     parts.push((i, d.part(rows, *last)));
@@ -322,8 +322,7 @@ where
     match compression {
         Compression::Fast => {
             if heights.is_empty() {
-                let none = std::iter::empty::<[&[u8]; 0]>();
-                parts.push((0, Deflater::new().part(none, true)));
+                parts.push((0, Deflater::new().part(std::iter::empty(), true)));
             }
             parts.sort_by_key(|(i, _)| *i);
             let parts = parts

@@ -315,12 +315,19 @@ fn run_system(
         (_, Some(_)) => Keep::LastPeriod,
         (None, None) => Keep::Last(1),
     };
-    // The plot's canvases are made while the FMUs initialize (master::Meanwhile).
+    let png = out.with_extension("png");
+    // The plot's canvases are made while the FMUs initialize (master::Meanwhile), and the
+    // previous run's plot is removed then, as the master replaced the CSV when the run
+    // started: removing a file that is on disk takes ~0.3 ms of the kernel's time, which
+    // a truncating create would spend after the loop.
     let canvases: Arc<Mutex<Option<plot::Canvases>>> = Arc::default();
     let meanwhile = plot_all.is_some().then(|| {
         let (width, heights) = plot::canvas_sizes(sys);
         let slot = Arc::clone(&canvases);
+        let previous = png.clone();
         Meanwhile(Arc::new(move || {
+            // Where it cannot be removed, the create at the end truncates it.
+            let _ = std::fs::remove_file(&previous);
             let made = plot::Canvases::new(width, &heights);
             *crate::lock(&slot) = Some(made);
         }))
@@ -362,7 +369,6 @@ fn run_system(
     if let Some(all) = plot_all
         && rec.time.len() >= 2
     {
-        let png = out.with_extension("png");
         let canvases = crate::lock(&canvases).take();
         plot::write_png(sys, rec, period, all, &png, canvases)?;
         println!("wrote {}", png.display());

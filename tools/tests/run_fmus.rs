@@ -393,6 +393,52 @@ fn a_run_leaves_no_unpacked_fmu_behind() {
     }
 }
 
+/// A run replaces the outputs of the previous one at the same `--out`, also when it
+/// fails after loading: the previous plot is removed when the run starts, as the CSV is
+/// replaced then, so a run that fails in initialization leaves a CSV of its header only
+/// and no plot of another run beside it; a good run over stale files writes both anew.
+#[test]
+fn a_run_replaces_the_previous_outputs() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out");
+    let (csv, png) = (out.with_extension("csv"), out.with_extension("png"));
+    let system = |fail_in_init: bool| {
+        format!(
+            "stop = 1.0\nstep = 0.05\nrecord = [\"F.y\"]\n\
+             [[components]]\nname = \"F\"\nfmu = \"{}\"\nparameters = {{ fail_in_init = {fail_in_init} }}\n",
+            fmu_dir().join("FaultInjector.fmu").display()
+        )
+    };
+    for fail_in_init in [true, false] {
+        std::fs::write(&csv, "stale").unwrap();
+        std::fs::write(&png, "stale").unwrap();
+        let file = d.path().join("f.toml");
+        std::fs::write(&file, system(fail_in_init)).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let run = std::process::Command::new(env!("CARGO_BIN_EXE_prc-fmu"))
+            .arg("run")
+            .arg(&file)
+            .arg("--out")
+            .arg(&out)
+            .env("TMPDIR", tmp.path())
+            .env_remove("RUST_LOG")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        let text = std::fs::read_to_string(&csv).unwrap();
+        if fail_in_init {
+            assert_eq!(run.status.code(), Some(1), "{stderr}");
+            assert_eq!(text, "time,F.y\n");
+            assert!(!png.exists(), "the previous plot is left: {stderr}");
+        } else {
+            assert_eq!(run.status.code(), Some(0), "{stderr}");
+            assert_eq!(text.lines().count(), 22, "{text}");
+            let img = read_png(&png).unwrap();
+            assert!(img.width > 100 && img.height > 100);
+        }
+    }
+}
+
 /// What `RunOptions::keep` keeps: the last rows of the run, exactly as a run that keeps
 /// all of them holds them (times, Reals, Integers), also when the run stops early; and
 /// the last period kept is all that the error table and the last-period plot read.

@@ -165,9 +165,7 @@ fn parallel_map<T: Sync, R: Send, M>(
     f: impl Fn(&T) -> R + Sync,
     meanwhile: impl FnOnce() -> M,
 ) -> (Vec<R>, M) {
-    let threads = std::thread::available_parallelism()
-        .map_or(1, std::num::NonZeroUsize::get)
-        .min(items.len());
+    let threads = crate::cores().min(items.len());
     if threads <= 1 {
         let m = meanwhile();
         return (items.iter().map(f).collect(), m);

@@ -41,3 +41,12 @@ pub mod unpacking;
 pub(crate) fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
+
+/// The cores this process may use (`std::thread::available_parallelism`, 1 when unknown),
+/// asked once per process: on Linux every ask reads the cgroup's CPU quota files, ~40 µs
+/// here, and a run asked five times, three of them on its critical path.
+pub(crate) fn cores() -> usize {
+    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *CORES
+        .get_or_init(|| std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get))
+}

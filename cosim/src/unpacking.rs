@@ -45,7 +45,7 @@ impl Unpacking {
         if !path.is_file() {
             return;
         }
-        let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+        let cores = crate::cores();
         let mut pending = lock(&self.pending);
         if pending.len() >= cores || pending.iter().any(|(p, _)| p == path) {
             return;

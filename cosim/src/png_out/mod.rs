@@ -25,7 +25,7 @@ pub enum Compression {
 
 /// How many threads the fast deflate uses.
 pub(crate) fn threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
+    crate::cores().min(4)
 }
 
 /// Write an RGB buffer as a PNG, creating the directory. [`Compression::Small`] uses the

@@ -81,12 +81,15 @@ pub struct Chunk {
 }
 
 impl Chunk {
-    /// An empty chunk for rows of `columns` cells.
+    /// An empty chunk for rows of `columns` cells, its memory written once: a fresh
+    /// allocation's pages are mapped only at their first write, so the spares the writer
+    /// makes while the FMUs initialize cost the loop a page fault every 512 cells when it
+    /// first fills them (~140 in the hour, 1–2 µs each here) unless they are written here.
     fn new(columns: usize) -> Chunk {
         Chunk {
             rows: 0,
-            time: vec![0.0; CHUNK_ROWS],
-            nums: vec![0.0; CHUNK_ROWS * columns],
+            time: written(CHUNK_ROWS),
+            nums: written(CHUNK_ROWS * columns),
             nnum: 0,
             strs: Vec::new(),
             nstr: 0,
@@ -125,6 +128,15 @@ impl Chunk {
         self.nnum = 0;
         self.nstr = 0;
     }
+}
+
+/// `n` cells, every page written. NaN rather than 0: a zero fill may become a zeroed
+/// allocation, whose pages are again mapped only when first written. Cells are written
+/// before they are read.
+fn written(n: usize) -> Vec<f64> {
+    let mut v = Vec::with_capacity(n);
+    v.resize(n, f64::NAN);
+    v
 }
 
 /// The loop's end of the stream.

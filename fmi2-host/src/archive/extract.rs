@@ -93,7 +93,7 @@ pub fn extract_zip(
         path: dest.to_path_buf(),
         source,
     })?;
-    let mut total: u64 = 0;
+    let mut copier = Copier::new(limits);
     for p in &plan {
         let target = dest.join(&p.path);
         let write_err = |source| ArchiveError::Write {
@@ -116,9 +116,7 @@ pub fn extract_zip(
         })?;
         let executable = p.path.starts_with("binaries");
         let mut out = create_file(&target, executable).map_err(write_err)?;
-        copy_bounded(
-            &mut entry, &mut out, archive, p, &target, limits, &mut total,
-        )?;
+        copier.copy(&mut entry, &mut out, archive, p, &target)?;
         out.flush().map_err(write_err)?;
     }
     Ok(())
@@ -187,57 +185,74 @@ fn plan<R: Read + Seek>(
     Ok(plan)
 }
 
-/// Copies one entry, refusing before writing a byte beyond the entry or total limit.
-fn copy_bounded(
-    from: &mut impl Read,
-    to: &mut File,
-    archive: &Path,
-    p: &Planned,
-    target: &Path,
-    limits: &ArchiveLimits,
-    total: &mut u64,
-) -> Result<(), ArchiveError> {
-    let mut buf = vec![0u8; 64 * 1024];
-    let mut written: u64 = 0;
-    loop {
-        let n = match from.read(&mut buf) {
-            Ok(0) => return Ok(()),
-            Ok(n) => n,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            Err(e) => {
-                return Err(ArchiveError::Corrupt {
+/// Copies the entries of one archive within its limits, through one buffer (a fresh one
+/// per entry cost 16 page faults each).
+struct Copier<'l> {
+    limits: &'l ArchiveLimits,
+    /// Bytes written for the archive so far.
+    total: u64,
+    buf: Vec<u8>,
+}
+
+impl<'l> Copier<'l> {
+    fn new(limits: &'l ArchiveLimits) -> Copier<'l> {
+        Copier {
+            limits,
+            total: 0,
+            buf: vec![0u8; 64 * 1024],
+        }
+    }
+
+    /// Copies one entry, refusing before writing a byte beyond the entry or total limit.
+    fn copy(
+        &mut self,
+        from: &mut impl Read,
+        to: &mut File,
+        archive: &Path,
+        p: &Planned,
+        target: &Path,
+    ) -> Result<(), ArchiveError> {
+        let mut written: u64 = 0;
+        loop {
+            let n = match from.read(&mut self.buf) {
+                Ok(0) => return Ok(()),
+                Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => {
+                    return Err(ArchiveError::Corrupt {
+                        archive: archive.to_path_buf(),
+                        entry: p.name.clone(),
+                        message: e.to_string(),
+                    });
+                }
+            };
+            let n64 = n as u64;
+            if written + n64 > self.limits.max_entry_size {
+                return Err(ArchiveError::EntryTooLarge {
                     archive: archive.to_path_buf(),
                     entry: p.name.clone(),
-                    message: e.to_string(),
+                    size: written + n64,
+                    limit: self.limits.max_entry_size,
+                    declared: false,
                 });
             }
-        };
-        let n64 = n as u64;
-        if written + n64 > limits.max_entry_size {
-            return Err(ArchiveError::EntryTooLarge {
-                archive: archive.to_path_buf(),
-                entry: p.name.clone(),
-                size: written + n64,
-                limit: limits.max_entry_size,
-                declared: false,
-            });
+            if self.total + n64 > self.limits.max_total_size {
+                return Err(ArchiveError::TotalTooLarge {
+                    archive: archive.to_path_buf(),
+                    entry: p.name.clone(),
+                    limit: self.limits.max_total_size,
+                });
+            }
+            to.write_all(&self.buf[..n])
+                .map_err(|source| ArchiveError::Write {
+                    archive: archive.to_path_buf(),
+                    entry: p.name.clone(),
+                    path: target.to_path_buf(),
+                    source,
+                })?;
+            written += n64;
+            self.total += n64;
         }
-        if *total + n64 > limits.max_total_size {
-            return Err(ArchiveError::TotalTooLarge {
-                archive: archive.to_path_buf(),
-                entry: p.name.clone(),
-                limit: limits.max_total_size,
-            });
-        }
-        to.write_all(&buf[..n])
-            .map_err(|source| ArchiveError::Write {
-                archive: archive.to_path_buf(),
-                entry: p.name.clone(),
-                path: target.to_path_buf(),
-                source,
-            })?;
-        written += n64;
-        *total += n64;
     }
 }
 

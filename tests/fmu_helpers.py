@@ -138,10 +138,21 @@ def run_plant(slave, inputs, h, n, outputs=("y1", "y2")):
     return np.array(ts), np.array(ys)
 
 
+# fmpy's native logger proxy (fmpy.logging.addLoggerProxy) keeps the Python logger of the
+# callbacks it was last given in one global, and every proxied instance in the process,
+# fmpy's default callbacks' included, logs through it: a recorder whose callback was freed
+# while the proxy still pointed at it made the next FMU message call freed memory (the
+# pytest process then aborted at exit with glibc's "corrupted double-linked list", in
+# about one full run of twenty). Every recorder is therefore kept for the whole session.
+_LIVE_RECORDERS = []
+
+
 class LogRecorder:
-    """An fmpy logger callback that keeps the messages."""
+    """An fmpy logger callback that keeps the messages (alive for the whole process, see
+    _LIVE_RECORDERS)."""
 
     def __init__(self):
+        _LIVE_RECORDERS.append(self)
         self.messages = []
         from fmpy.fmi2 import fmi2CallbackLoggerTYPE, fmi2CallbackFunctions, fmi2CallbackAllocateMemoryTYPE, \
             fmi2CallbackFreeMemoryTYPE, fmi2StepFinishedTYPE

@@ -196,11 +196,6 @@ def test_tall_and_malformed_models_are_refused_naming_why(tmp_path):
     assert not (tmp_path / "BadPlant.fmu").exists()
 
 
-# fmpy's native logger proxy keeps a pointer to the last recorder's callback: recorders
-# are kept for the whole session so that no FMU ever logs into a freed one.
-_RECORDERS = []
-
-
 def _instantiate(unpacked, name):
     """An fmpy instance with a recorder of its log messages (`.log.text()`)."""
     from fmpy.fmi2 import FMU2Slave
@@ -208,8 +203,7 @@ def _instantiate(unpacked, name):
     md = unpacked.md
     slave = FMU2Slave(guid=md.guid, unzipDirectory=unpacked.dir,
                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    slave.log = LogRecorder()
-    _RECORDERS.append(slave.log)
+    slave.log = LogRecorder()  # kept alive by fmu_helpers (fmpy's logger proxy)
     try:
         slave.instantiate(callbacks=slave.log.callbacks)
     except Exception as e:

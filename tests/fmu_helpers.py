@@ -141,9 +141,9 @@ def run_plant(slave, inputs, h, n, outputs=("y1", "y2")):
 # fmpy's native logger proxy (fmpy.logging.addLoggerProxy) keeps the Python logger of the
 # callbacks it was last given in one global, and every proxied instance in the process,
 # fmpy's default callbacks' included, logs through it: a recorder whose callback was freed
-# while the proxy still pointed at it made the next FMU message call freed memory (the
-# pytest process then aborted at exit with glibc's "corrupted double-linked list", in
-# about one full run of twenty). Every recorder is therefore kept for the whole session.
+# while the proxy still pointed at it made the next FMU message call freed memory (a
+# segmentation fault in tests/test_logger_proxy.py's script). Every recorder is therefore
+# kept for the whole session.
 _LIVE_RECORDERS = []
 
 

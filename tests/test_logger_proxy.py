@@ -4,8 +4,7 @@ fmpy.logging.addLoggerProxy keeps the Python logger it was last given in one glo
 native library, and every proxied FMU instance in the process logs through it (fmpy's own
 default callbacks are proxied when fmpy.fmi2 is imported). A recorder whose ctypes
 callback is freed while the proxy still points at it makes the next message of any such
-instance call freed memory: the pytest process crashed or aborted at exit ("corrupted
-double-linked list") about once in twenty full runs. tests/fmu_helpers.py keeps every
+instance call freed memory. tests/fmu_helpers.py keeps every
 LogRecorder alive for the process; this checks, in a process of its own, that a recorder
 dropped by its test no longer takes the process down (with recorders freed as before, the
 same script died with a segmentation fault in every run).

@@ -84,7 +84,7 @@ impl Chunk {
     /// An empty chunk for rows of `columns` cells, its memory written once: a fresh
     /// allocation's pages are mapped only at their first write, so the spares the writer
     /// makes while the FMUs initialize cost the loop a page fault every 512 cells when it
-    /// first fills them (~140 in the hour, 1–2 µs each here) unless they are written here.
+    /// first fills them (~255 in the hour, 1–2 µs each here) unless they are written here.
     fn new(columns: usize) -> Chunk {
         Chunk {
             rows: 0,
